@@ -71,8 +71,9 @@ from .hamiltonian import (
     switching_functions,
     terminal_metrics,
 )
-from .newton import newton_solve
+from .newton import NewtonResult
 from .problem import N_PAR, ClusterProblem, module_params_canonical, params_from_pars
+from .shooting import eval_residual, module_integrator, module_integrator_batch, shooting_residual
 
 # -------------------------------------------------------------------------------------------------
 # truth models (pluggable)
@@ -269,6 +270,11 @@ class DesignTruth(TruthModel):
 P_SIG, P_GAM, P_F, P_L, P_T, P_M, P_SMOOTH = (N_PAR + i for i in range(7))
 N_FLY_PAR = N_PAR + 7
 FLY_TOL = 1e-13  # Taylor tolerance of the flight: the plan part agrees with the TPBVP to ~1e-12
+REPLAN_INT_TOL = 1e-10
+"""Taylor tolerance of the re-plans' shooting (``ClosedLoopOptions.replan_int_tol``). The TPBVP solver
+integrates at 1e-14 (``shooting.INTEGRATOR_TOL``); a re-plan solves from a state measured to 5 m
+(Eq. 41), and at 1e-10 the canonical residual moves by ~2e-12 (1e-5 m), 500 times below the re-plan's
+Newton tolerance, for 1.7x (variational) to 2.5x (plain) less work (benchmarks/bench_closed_loop.py)."""
 _FLY_CACHE: dict = {}
 
 
@@ -492,6 +498,10 @@ class ClosedLoopOptions:
     replan_max_iter: int = 8
     replan_direct_iter: int = 25
     replan_q: float = 1e3
+    replan_q_start: float = 100.0
+    replan_ladder_tol: float = 1e-6
+    replan_chord: float = 0.2
+    replan_int_tol: float = REPLAN_INT_TOL
     replan_step: float = 0.25
     flight_law: str = "smooth"
     replan_min_step: float = 1.0 / 16
@@ -509,11 +519,16 @@ class ClosedLoopOptions:
             or int(self.replan_max_iter) < 1
             or int(self.replan_direct_iter) < 0
             or self.replan_q < 0
+            or self.replan_q_start < 0
+            or self.replan_ladder_tol <= 0
+            or not 0 <= self.replan_chord < 1
+            or self.replan_int_tol < 0
             or not 0 < self.replan_min_step <= self.replan_step <= 1
         ):
             raise InvalidInputError(
                 "closed-loop options: min_horizon_s >= 0, replan_tol > 0, replan_max_iter >= 1, "
-                "replan_direct_iter >= 0, replan_q >= 0, 0 < replan_min_step <= replan_step <= 1 "
+                "replan_direct_iter >= 0, replan_q >= 0, replan_q_start >= 0, replan_ladder_tol > 0, "
+                "0 <= replan_chord < 1, replan_int_tol >= 0, 0 < replan_min_step <= replan_step <= 1 "
                 "required"
             )
         for nm in ("sigma_r_m", "sigma_v_mps", "sigma_m_kg", "thrust_error_sigma_N"):
@@ -559,6 +574,8 @@ class ReplanRecord:
     residual: float
     solve_s: float
     message: str
+    jacobians: int = 0  # variational integrations (residual + Jacobian)
+    residuals: int = 0  # plain integrations (residual only: line searches)
 
     def to_json(self):
         return {
@@ -568,6 +585,8 @@ class ReplanRecord:
             "residual": self.residual,
             "solve_s": self.solve_s,
             "message": self.message,
+            "jacobians": self.jacobians,
+            "residuals": self.residuals,
         }
 
 
@@ -641,20 +660,182 @@ def _z_nd(problem, z_si):
     return np.concatenate([problem.scaling.costate_to_nd(z_si[: 7 * n].reshape(n, 7)).ravel(), z_si[7 * n :]])
 
 
+def _propagate(problem: ClusterProblem, lam0_nd, q, with_stm, tol):
+    """Every module from the problem's t_i to t_f (canonical units) at Taylor tolerance ``tol``: the
+    propagation of :func:`~relorb.cluster.shooting.propagate_modules` with the same compiled systems
+    (built once per process and tolerance). Returns ``(Yf, Lf, STM or None)``, STM (N, 14, 7) =
+    d[y, lambda](t_f) / d lambda(t_i); raises :class:`ConvergenceError` if a module fails."""
+    sc = problem.scaling
+    pars = module_params_canonical(problem, q)
+    y0 = sc.state_to_nd(problem.initial_states)
+    tf = problem.t_f / sc.time
+    n = problem.n_modules
+    Yf, Lf = np.empty((n, 7)), np.empty((n, 7))
+    if with_stm:
+        stm = np.empty((n, 14, 7))
+        tb, init_b = module_integrator_batch(tol=tol)
+        nb = init_b.shape[1]
+        for k0 in range(0, n, nb):
+            ks = list(range(k0, min(n, k0 + nb)))
+            st = init_b.copy()
+            for lane in range(nb):
+                k = ks[min(lane, len(ks) - 1)]  # idle lanes repeat the last module
+                st[:7, lane] = y0[k]
+                st[7:14, lane] = lam0_nd[k]
+            tb.set_time(np.zeros(nb))
+            tb.state[:] = st
+            tb.pars[:] = pars[:, None]
+            tb.propagate_until(np.full(nb, tf))
+            for lane, k in enumerate(ks):
+                oc = tb.propagate_res[lane][0]
+                if not np.all(np.isfinite(tb.state[:, lane])) or str(oc) != "taylor_outcome.time_limit":
+                    raise ConvergenceError(f"integration of module {k + 1} failed ({oc})")
+                Yf[k] = tb.state[:7, lane]
+                Lf[k] = tb.state[7:14, lane]
+                stm[k] = tb.state[14:, lane].reshape(14, 7)
+        return Yf, Lf, stm
+    ta, init = module_integrator(variational=False, tol=tol)
+    for k in range(n):
+        st = init.copy()
+        st[:7] = y0[k]
+        st[7:14] = lam0_nd[k]
+        ta.state[:] = st
+        ta.time = 0.0
+        ta.pars[:] = pars
+        oc = ta.propagate_until(tf)[0]
+        if str(oc) != "taylor_outcome.time_limit" or not np.all(np.isfinite(ta.state)):
+            raise ConvergenceError(
+                f"integration of module {k + 1} failed ({oc}) at t = {ta.time * sc.time:.1f} s"
+            )
+        Yf[k] = ta.state[:7]
+        Lf[k] = ta.state[7:14]
+    return Yf, Lf, None
+
+
+def replan_residual(problem: ClusterProblem, z, q, with_jac=True, int_tol=REPLAN_INT_TOL):
+    """Shooting residual F(z) and (``with_jac``) its Jacobian dF/dz, as
+    :func:`~relorb.cluster.shooting.shooting_residual` (``z`` = [lambda0 (7N), nu_elem], canonical) but
+    integrated at ``int_tol`` (``None``: the solver's own ``shooting_residual`` at 1e-14)."""
+    if int_tol is None:
+        return shooting_residual(problem, z, q, with_jac=with_jac)
+    n = problem.n_modules
+    lam0 = z[: 7 * n].reshape(n, 7)
+    Yf, Lf, stm = _propagate(problem, lam0, q, with_jac, int_tol)
+    F, dF = eval_residual(problem, Yf, Lf, z[7 * n :])
+    if not with_jac:
+        return F, None
+    J = np.zeros((F.size, z.size))
+    for k in range(n):
+        dY = dF[:, 7 * k : 7 * k + 7]
+        dL = dF[:, 7 * n + 7 * k : 7 * n + 7 * k + 7]
+        J[:, 7 * k : 7 * k + 7] = dY @ stm[k, :7] + dL @ stm[k, 7:]
+    J[:, 7 * n :] = dF[:, 14 * n :]
+    return F, J
+
+
+def replan_newton(
+    problem: ClusterProblem,
+    z0,
+    q,
+    tol,
+    max_iter,
+    int_tol=REPLAN_INT_TOL,
+    chord=0.2,
+    counts=None,
+):
+    """Damped Newton for a re-plan (max-norm of the canonical residual <= ``tol``), cheaper per
+    iteration than :func:`~relorb.cluster.newton.newton_solve` for the same iterates:
+
+    * the Armijo line search (backtracking on ||F||_2, alpha >= 1/1024) evaluates the residual only
+      (plain integration, ~10x cheaper than the variational one); the Jacobian is computed at the
+      accepted point;
+    * chord steps: after a full step that cut the max-norm residual below ``chord`` times the previous
+      one, the Jacobian is kept for the next step (``chord`` = 0: always a fresh Jacobian); a line search
+      that fails with a kept Jacobian is retried with a fresh one before Newton gives up.
+
+    ``counts`` (dict) accumulates ``jacobians`` and ``residuals`` (integrations of each kind).
+    Returns a :class:`~relorb.cluster.newton.NewtonResult`; never raises for non-convergence."""
+    counts = {} if counts is None else counts
+    counts.setdefault("jacobians", 0)
+    counts.setdefault("residuals", 0)
+
+    def ev(zz, jac):
+        counts["jacobians" if jac else "residuals"] += 1
+        return replan_residual(problem, zz, q, jac, int_tol)
+
+    z = np.array(z0, dtype=float)
+    try:
+        F, J = ev(z, True)
+    except ConvergenceError as exc:
+        return NewtonResult(z, math.inf, 0, False, str(exc))
+    hist = [float(np.max(np.abs(F)))]
+    fresh, it = True, 0
+    while True:
+        if hist[-1] <= tol:
+            return NewtonResult(z, hist[-1], it, True, "converged", tuple(hist))
+        if it >= max_iter:
+            return NewtonResult(z, hist[-1], it, False, "max iterations", tuple(hist))
+        try:
+            dz = np.linalg.solve(J, -F)
+        except np.linalg.LinAlgError:
+            dz = np.linalg.lstsq(J, -F, rcond=None)[0]
+        f0 = float(F @ F)
+        alpha, accepted = 1.0, False
+        while alpha >= 1.0 / 1024:
+            zt = z + alpha * dz
+            try:
+                Ft = ev(zt, False)[0]
+                ft = float(Ft @ Ft)
+            except ConvergenceError:
+                ft = math.inf
+            if ft <= (1.0 - 1e-4 * alpha) * f0 or (ft < f0 and alpha < 1.0):
+                accepted = True
+                break
+            alpha *= 0.5
+        if not accepted:
+            if not fresh:  # the kept (chord) Jacobian misled the step: refresh it and retry
+                F, J = ev(z, True)
+                fresh = True
+                continue
+            msg = "line search failed (no decrease of ||F||)"
+            return NewtonResult(z, hist[-1], it, False, msg, tuple(hist))
+        it += 1
+        z = zt
+        rt = float(np.max(np.abs(Ft)))
+        if chord > 0 and alpha == 1.0 and rt <= chord * hist[-1]:
+            F, fresh = Ft, False
+        else:
+            try:
+                F, J = ev(z, True)
+            except ConvergenceError as exc:  # the plain integration passed, the variational did not
+                return NewtonResult(z, rt, it, False, str(exc), tuple(hist))
+            fresh = True
+        hist.append(float(np.max(np.abs(F))))
+
+
+def replan_q_ladder(q, options) -> list:
+    """The smoothing values a re-plan solves at, in turn: ``[replan_q_start, q]`` when
+    0 < replan_q_start < q, else ``[q]``."""
+    q0 = options.replan_q_start
+    return [q0, q] if 0 < q0 < q else [q]
+
+
 def replan(
     nominal: ClusterProblem, measured_states, tau_s, plan_states, plan_costates, q, nu_guess=(), options=None
 ):
     """One re-plan (Eq. 42) at smoothing ``q``, warm-started from the previous plan propagated to
     tau: its design states ``plan_states`` and costates ``plan_costates`` (SI, (N, 7)), which solve
-    the TPBVP from ``plan_states`` (up to the on-off/smooth difference).
+    the TPBVP from ``plan_states`` (at the plan's q).
 
-    1. *direct*: damped Newton at ``q`` from the plan's costates (``replan_direct_iter``
-       iterations); it converges when the measured state is close to the plan's;
+    1. *direct*: :func:`replan_newton` from the plan's costates, first at ``replan_q_start`` (default
+       100: the Eqs. 36-37 throttle is smooth over ten times more of S, and Newton converges from the
+       plan's costates in 5-10 iterations where at q = 1e3 it needs 8 to > 40 near the end of the
+       maneuver), to ``replan_ladder_tol``, then at ``q`` from that solution to ``replan_tol``
+       (``replan_direct_iter`` iterations each);
     2. *homotopy* (if 1 fails): the initial states move from the plan's to the measured ones,
        ``Y(s) = Y_plan + s (Y_hat - Y_plan)``, s = 0 -> 1, Newton at ``q`` at each s from a secant
        predictor; the step in s starts at ``replan_step``, doubles after a success and halves
-       after a failure (down to ``replan_min_step``). At q = 1e6 the Newton basin is narrow
-       (the switching laws are nearly discontinuous), the homotopy stays inside it.
+       after a failure (down to ``replan_min_step``).
 
     Returns ``(TPBVPSolution or None, ReplanRecord)``; never raises on non-convergence (the record
     says where and why it failed)."""
@@ -665,22 +846,21 @@ def replan(
     nu_guess = np.asarray(nu_guess, dtype=float)
     zs_plan = np.concatenate([np.asarray(plan_costates, dtype=float).ravel(), nu_guess])
     p = replan_problem(nominal, y_hat, tau_s)
+    int_tol = o.replan_int_tol or None
+    counts = {"jacobians": 0, "residuals": 0}
     its = 0
-    r = (
-        newton_solve(
-            p,
-            _z_nd(p, zs_plan),
-            q,
-            tol=o.replan_tol,
-            max_iter=o.replan_direct_iter,
-            levenberg_marquardt=False,
-        )
-        if o.replan_direct_iter > 0
-        else None
-    )
-    path = "direct"
-    if r is not None:
-        its += r.iterations
+    r = None
+    ladder = replan_q_ladder(q, o)
+    path = "direct" + (f" (q {ladder[0]:g} -> {q:g})" if len(ladder) > 1 else "")
+    if o.replan_direct_iter > 0:
+        z = _z_nd(p, zs_plan)
+        for qi in ladder:
+            tol_i = o.replan_tol if qi == q else max(o.replan_tol, o.replan_ladder_tol)
+            r = replan_newton(p, z, qi, tol_i, o.replan_direct_iter, int_tol, o.replan_chord, counts)
+            its += r.iterations
+            if not r.converged:
+                break
+            z = r.z
     if r is None or not r.converged:
         path = "homotopy"
         s_ok, zs_ok, prev = 0.0, zs_plan, None  # s = 0: the plan itself
@@ -690,13 +870,8 @@ def replan(
             s_new = min(1.0, s_ok + step)
             ps = replan_problem(nominal, y_plan + s_new * (y_hat - y_plan), tau_s)
             guess = zs_ok if prev is None else zs_ok + (zs_ok - prev[1]) * (s_new - s_ok) / (s_ok - prev[0])
-            r = newton_solve(
-                ps,
-                _z_nd(ps, guess),
-                q,
-                tol=o.replan_tol,
-                max_iter=o.replan_max_iter,
-                levenberg_marquardt=False,
+            r = replan_newton(
+                ps, _z_nd(ps, guess), q, o.replan_tol, o.replan_max_iter, int_tol, o.replan_chord, counts
             )
             its += r.iterations
             steps += 1
@@ -714,7 +889,16 @@ def replan(
         path = f"homotopy ({steps} steps)"
     dt = _time.perf_counter() - t0
     msg = f"{path}: {r.message}"
-    rec = ReplanRecord(float(tau_s), bool(r.converged), int(its), float(r.residual), dt, msg)
+    rec = ReplanRecord(
+        float(tau_s),
+        bool(r.converged),
+        int(its),
+        float(r.residual),
+        dt,
+        msg,
+        counts["jacobians"],
+        counts["residuals"],
+    )
     if not r.converged:
         return None, rec
     sol = TPBVPSolution(p, q, r.z, True, its, r.residual, (), dt, msg)
