@@ -604,6 +604,7 @@ class ClosedLoopResult:
     success: bool = True
     message: str = "flown to t_f"
     truth: dict = field(default_factory=dict)
+    cpu_s: float = 0.0  # process CPU time of the run (time.process_time), beside the wall time run_s
 
     @property
     def replans_failed(self):
@@ -626,6 +627,9 @@ class ClosedLoopResult:
             "replan_s_total": float(sum(r.solve_s for r in rp)),
             "replan_s_max": float(max((r.solve_s for r in rp), default=0.0)),
             "run_s": float(self.run_s),
+            "cpu_s": float(self.cpu_s),
+            "replan_jacobians": sum(r.jacobians for r in rp),
+            "replan_residuals": sum(r.residuals for r in rp),
             "switches": sum(len(s) for s in self.switches),
             "final_mass_kg": [float(v) for v in self.final_states[:, 6]],
             "success": bool(self.success),
@@ -938,7 +942,7 @@ def run_closed_loop(
             f"inputs were sampled for re-plans at {taus} s but the options re-plan at "
             f"{options.replan_times(nominal.t_f)} s: sample the inputs with the same replan_s"
         )
-    t0 = _time.perf_counter()
+    t0, c0 = _time.perf_counter(), _time.process_time()
     plan = plan_from_solution(nominal_solution, 0.0, "nominal")
     y = np.array(nominal.initial_states)
     nu = np.array(nominal_solution.nu_elem)
@@ -978,4 +982,5 @@ def run_closed_loop(
         tuple(tuple(s) for s in switches),
         _time.perf_counter() - t0,
         truth=truth.to_json(),
+        cpu_s=_time.process_time() - c0,
     )

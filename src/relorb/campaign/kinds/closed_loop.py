@@ -47,9 +47,25 @@ COLUMNS = (
     "replan_s_max",
     "replan_iterations",
     "run_s",
+    "cpu_s",
 )
 _TRUTH_KEYS = ("truth_epoch", "truth_degree")
 _CACHE: dict = {}
+
+
+def _single_threaded_in_a_worker():
+    """In a Dask worker process: heyoka's TBB pool (parallel compilation, parallel mode) to one thread,
+    so that N workers on N cores do not oversubscribe them (the nanny already sets OMP, MKL and
+    OpenBLAS threads to 1: ``distributed.nanny.pre-spawn-environ``). Nothing outside a worker."""
+    try:
+        from distributed import get_worker
+
+        get_worker()
+    except (ImportError, ValueError):
+        return
+    import heyoka as hy
+
+    hy.set_nthreads(1)
 
 
 def _setup(options: dict):
@@ -63,6 +79,7 @@ def _setup(options: dict):
     if key in _CACHE:
         return _CACHE[key]
     if ("scn", ref) not in _CACHE:
+        _single_threaded_in_a_worker()
         scn = parse_cluster_scenario(ref)
         est = establish(scn, use_cache=True, verbose=False)
         _CACHE[("scn", ref)] = (scn, est.solution, load_scenario(ref))
