@@ -17,14 +17,19 @@ from relorb.cluster.closed_loop import (
     eq67_metrics,
     fly_segment,
     plan_from_solution,
+    replan,
+    replan_newton,
     replan_problem,
+    replan_q_ladder,
+    replan_residual,
     run_closed_loop,
     sample_inputs,
     space_weather,
 )
 from relorb.cluster.establish import establish, replay_onoff
+from relorb.cluster.newton import newton_solve
 from relorb.cluster.scenario import parse_cluster_scenario
-from relorb.cluster.shooting import propagate_modules
+from relorb.cluster.shooting import propagate_modules, shooting_residual
 from relorb.constants import MU_EARTH
 from relorb.errors import InvalidInputError
 
@@ -185,7 +190,8 @@ def test_run_is_deterministic_from_its_inputs(quick):
     assert len(a["noise"]) == 1 and len(a["eps_T_N"]) == p.n_modules
     r1 = run_closed_loop(est.solution, a, "closed", o, truth=truth).record()
     r2 = run_closed_loop(est.solution, b, "closed", o, truth=truth).record()
-    keep = [k for k in r1 if not k.startswith("replan_s") and k != "run_s" and k != "replan_failures"]
+    timings = ("run_s", "cpu_s", "replan_failures")  # replan_failures holds each re-plan's solve_s
+    keep = [k for k in r1 if not k.startswith("replan_s") and k not in timings]
     assert {k: r1[k] for k in keep} == {k: r2[k] for k in keep}
     assert r1["replans"] == 1
 
@@ -234,6 +240,85 @@ def test_replan_problem_keeps_the_disposal_weight_in_absolute_time(quick):
         w_nom = 1 - p.disposal_preference * (1 - t / p.t_f)
         w_re = 1 - q.disposal_preference * (1 - (t - tau) / q.t_f)
         assert w_re == pytest.approx(w_nom, abs=1e-15)
+
+
+def _perturbed_replan(sol, tau_frac=0.4, dr_m=200.0):
+    """The nominal plan flown (design model) to tau, then its state moved by dr_m along x of each
+    module: (tau, plan states, plan costates, measured states)."""
+    p = sol.problem
+    n = p.n_modules
+    tau = tau_frac * p.t_f
+    m = p.model
+    seg = fly_segment(
+        p, DesignTruth(rho=m.rho, cd=m.cd, area=m.area), plan_from_solution(sol, 0.0, "nominal"),
+        p.initial_states, 0.0, tau, np.ones(n),
+    )
+    y_hat = seg.plan_states.copy()
+    y_hat[:, 0] += dr_m
+    return tau, seg.plan_states, seg.plan_costates, y_hat
+
+
+def test_replan_residual_at_its_tolerance_matches_the_solver_core(quick):
+    """The re-plans' shooting at Taylor tolerance 1e-10 gives the solver core's residual (1e-14)
+    to below the re-plan's Newton tolerance (1e-9 canonical, 7 mm: the Eq. 41 noise is 5 m), and
+    its Jacobian to 1e-6 relative; int_tol None is the solver core itself."""
+    sol = quick[0].solution
+    tau, yp, lp, y_hat = _perturbed_replan(sol)
+    pr = replan_problem(sol.problem, y_hat, tau)
+    z = np.concatenate([pr.scaling.costate_to_nd(lp).ravel(), sol.nu_elem])
+    f_ref, j_ref = shooting_residual(pr, z, sol.q)
+    f, j = replan_residual(pr, z, sol.q, int_tol=1e-10)
+    assert np.max(np.abs(f - f_ref)) < 1e-9
+    assert np.max(np.abs(j - j_ref)) < 1e-6 * np.max(np.abs(j_ref))
+    f_plain, none = replan_residual(pr, z, sol.q, with_jac=False, int_tol=1e-10)
+    assert none is None and np.max(np.abs(f_plain - f_ref)) < 1e-9
+    f_core, _ = replan_residual(pr, z, sol.q, int_tol=None)
+    assert np.array_equal(f_core, f_ref)
+
+
+def test_replan_newton_converges_like_the_solver_core_with_fewer_jacobians(quick):
+    """From the plan's costates after a 200 m displacement: replan_newton reaches the solution of
+    newton_solve (same tolerance); with chord steps it integrates fewer Jacobians than iterations + 1,
+    without them one per accepted iterate; the counts are reported."""
+    sol = quick[0].solution
+    tau, yp, lp, y_hat = _perturbed_replan(sol)
+    pr = replan_problem(sol.problem, y_hat, tau)
+    z0 = np.concatenate([pr.scaling.costate_to_nd(lp).ravel(), sol.nu_elem])
+    ref = newton_solve(pr, z0, sol.q, tol=1e-10, max_iter=25, levenberg_marquardt=False)
+    assert ref.converged
+    for chord in (0.0, 0.5):
+        counts = {}
+        r = replan_newton(pr, z0, sol.q, 1e-10, 25, chord=chord, counts=counts)
+        assert r.converged and r.residual <= 1e-10, r
+        assert np.max(np.abs(r.z - ref.z)) < 1e-6 * max(1.0, np.max(np.abs(ref.z)))
+        assert counts["residuals"] >= r.iterations
+        if chord == 0.0:
+            assert counts["jacobians"] == r.iterations + 1
+        else:
+            assert counts["jacobians"] <= r.iterations + 1
+    # a budget too small is reported, not raised
+    short = replan_newton(pr, z0, sol.q, 1e-30, 1)
+    assert not short.converged and short.message == "max iterations"
+
+
+def test_replan_q_ladder_and_its_path(quick):
+    """The ladder is [replan_q_start, q] only below q; a re-plan at q = 30 from the q = 10 plan goes
+    through q = 10 and says so; the solution meets the tolerance at q = 30."""
+    assert replan_q_ladder(1e3, ClosedLoopOptions()) == [100.0, 1e3]
+    assert replan_q_ladder(10.0, ClosedLoopOptions()) == [10.0]
+    assert replan_q_ladder(1e3, ClosedLoopOptions(replan_q_start=0.0)) == [1e3]
+    sol = quick[0].solution
+    tau, yp, lp, y_hat = _perturbed_replan(sol)
+    o = ClosedLoopOptions(replan_q_start=10.0)
+    new, rec = replan(sol.problem, y_hat, tau, yp, lp, 30.0, sol.nu_elem, o)
+    assert rec.converged and new is not None, rec
+    assert rec.message.startswith("direct (q 10 -> 30)")
+    assert rec.residual <= o.replan_tol and new.q == 30.0
+    assert rec.jacobians >= 2 and rec.residuals >= 1
+    f, _ = shooting_residual(new.problem, new.z, 30.0, with_jac=False)
+    assert np.max(np.abs(f)) < 2 * o.replan_tol  # also at the solver core's tolerance
+    with pytest.raises(InvalidInputError, match="replan_chord"):
+        ClosedLoopOptions(replan_chord=1.0)
 
 
 def test_space_weather_and_truth_epoch():

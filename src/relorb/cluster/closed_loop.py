@@ -273,8 +273,10 @@ FLY_TOL = 1e-13  # Taylor tolerance of the flight: the plan part agrees with the
 REPLAN_INT_TOL = 1e-10
 """Taylor tolerance of the re-plans' shooting (``ClosedLoopOptions.replan_int_tol``). The TPBVP solver
 integrates at 1e-14 (``shooting.INTEGRATOR_TOL``); a re-plan solves from a state measured to 5 m
-(Eq. 41), and at 1e-10 the canonical residual moves by ~2e-12 (1e-5 m), 500 times below the re-plan's
-Newton tolerance, for 1.7x (variational) to 2.5x (plain) less work (benchmarks/bench_closed_loop.py)."""
+(Eq. 41). At 1e-10 the canonical residual moves by 2e-11 (mazal2014-closed-loop, q = 1e3) to 6e-10
+(Table 2 at q = 10, plain integration), i.e. < 4 mm, below the re-plan's Newton tolerance (1e-9,
+7 mm) and 1000 times below the noise, for 1.7x (variational) to 2.5x (plain) less work
+(tests/cluster/test_closed_loop.py, benchmarks/bench_closed_loop.py)."""
 _FLY_CACHE: dict = {}
 
 
