@@ -28,11 +28,13 @@ same Isp (Eq. 13 with the actual levels); the disposal pair (Mode IV) still canc
 Re-planning (Eq. 42): at ``tau_j = j * replan_s`` (j >= 1, ``tau_j < t_f - min_horizon_s``) the
 problem is re-posed from ``Y_hat(tau_j)`` with ``t_f - tau_j`` (the disposal weight of the cost,
 ``w_g(t) = 1 - eps (1 - t / t_f)``, is kept in absolute time: the re-posed problem gets
-``eps' = eps (t_f - tau) / t_f``, which is the same function of absolute time) and solved by
-damped Newton at the nominal ``q`` from the plan's costates propagated to ``tau_j`` (warm start; no
-continuation). A re-plan that does not converge (Newton's message is recorded) keeps the
-previous plan. Open loop: the nominal plan is flown from t_i to t_f with the same thrust errors;
-measurements are not used.
+``eps' = eps (t_f - tau) / t_f``, which is the same function of absolute time) and solved at
+``replan_q`` from the plan's costates propagated to ``tau_j`` (warm start) by :func:`replan`: a q ladder
+(``replan_q_start`` then ``replan_q``) of :func:`replan_newton` steps (line search on plain residuals,
+chord steps, Taylor tolerance ``REPLAN_INT_TOL``), a homotopy in the initial state if that fails.
+A re-plan that does not converge (Newton's message is recorded) keeps the previous plan. Open
+loop: the nominal plan is flown from t_i to t_f with the same thrust errors; measurements are not
+used.
 
 Metrics (Eq. 67, indices as Eq. 19: ``Delta t_1k``, ``R(Delta Omega_1k)``; see docs/corrections.md):
 ``delta_r_m = max_k |r_k(t_f) - r_k^target|``, ``delta_v_mps``, ``delta_m_kg = max_k |m_k - m_1|``.
@@ -489,6 +491,10 @@ class ClosedLoopOptions:
     | replan_direct_iter | Newton iterations of the direct re-plan (0: homotopy only) | -   |
     | replan_max_iter  | Newton iterations of each homotopy step                   | -    |
     | replan_q         | smoothing q of the re-plans and their flight (0: the nominal solution's q) | - |
+    | replan_q_start   | first rung of the q ladder of a re-plan (used when below replan_q; 0: none) | - |
+    | replan_ladder_tol | Newton tolerance at replan_q_start (canonical)            | -    |
+    | replan_chord     | keep the Jacobian after a full step that cut the residual below this factor (0: never) | - |
+    | replan_int_tol   | Taylor tolerance of the re-plans' shooting (0: the solver core's 1e-14) | - |
     | replan_step, replan_min_step | first and smallest homotopy step in s         | -    |
     | sigma_r_m, sigma_v_mps, sigma_m_kg | Eq. 41 noise                            | m, m/s, kg |
     | thrust_error_sigma_N | std of eps_Tk (Eq. 66)                                 | N    |
