@@ -27,10 +27,11 @@ from dataclasses import replace
 import numpy as np
 
 from ..errors import ConvergenceError, InvalidInputError, UnreachableTargetError
-from .certify import true_lower_bound
+from .certify import BOUND_PER_ORBIT, true_lower_bound
 from .closed_form.planner import plan_reconfiguration as plan_closed_form
 from .layers import ROW_SETS, layer_of
 from .optimal.optimize import optimize
+from .optimal.primer import CERT_RTOL, PrimerGrid
 from .optimal.response import ImpulseResponse
 from .optimal.result import build_plan, optimum_tolerance_m
 from .plan import AutoInfo
@@ -40,10 +41,10 @@ from .range_checks import check_ranges
 SCHEMES = ("closed-form", "optimal", "auto")
 #: Default ``max_gap``: the closed form is accepted within 1 % of the true lower bound.
 DEFAULT_MAX_GAP = 0.01
-#: Candidate epochs of the optimum's first SOCP in ``auto`` / ``optimal`` (the exchange refinement then
-#: moves the burns to continuous time, so the grid only needs to bracket the maxima of |p|: 600 as
-#: ``relorb optimize``).
-AUTO_GRID = 600
+#: Candidate epochs of the optimum's first SOCP in ``auto`` / ``optimal``, uniform in the burn anomaly (the
+#: exchange steps and the Newton polish then move the burns to continuous time, so the grid only needs to
+#: bracket the active maxima of |p|; ``relorb optimize`` keeps 600). Chosen in ``benchmarks/bench_auto.py``.
+AUTO_GRID = 200
 
 
 def _with(plan, *, lower_bound, info, reconf, strict):
@@ -57,15 +58,17 @@ def _with(plan, *, lower_bound, info, reconf, strict):
 
 
 def _gap_pct(total, bound):
-    """100 (total - bound) / bound; a bound above the total by round-off (the bound's maximum of |p| is
-    refined to ~1e-9 relative, ``certify.py``) is a gap of 0."""
+    """100 (total - bound) / bound. The bound's max of |p| is an upper estimate within ``CERT_RTOL``
+    (1e-11 relative, ``optimal.primer``) of a sampled value, so the bound sits up to that far below the
+    exact weak-duality value: a gap inside 10 x that resolution (1e-8 %), or a bound above the total by
+    round-off, is a gap of 0."""
     if bound <= 0:
         return 0.0 if total == 0 else None
     gap = 100.0 * (total - bound) / bound
-    return 0.0 if -1e-6 < gap < 0.0 else gap
+    return 0.0 if -1e-6 < gap <= 1e3 * CERT_RTOL else gap
 
 
-def _optimum(reconf, naive, grid):
+def _optimum(reconf, naive, grid, primer_grid=None):
     layer = layer_of(reconf.model, naive)
     return optimize(
         reconf.chief,
@@ -76,6 +79,7 @@ def _optimum(reconf, naive, grid):
         grid=grid,
         scenario=reconf.name,
         droe_j2=reconf.droe_j2,
+        primer_grid=primer_grid,
     )
 
 
@@ -173,8 +177,13 @@ def plan_reconfiguration(
         comb = combined_plan(reconf, cf, naive)
         if comb is not None:
             cf = comb
+    pgrid = None
     if cf is not None:
-        tb = true_lower_bound(reconf.chief, reconf.droe, reconf.window_s, layer, rows, plan=cf)
+        # the primer scan's matrices B(t), shared by the bound and (if needed) the optimum's certificate
+        pgrid = PrimerGrid(ImpulseResponse(reconf.chief, reconf.window_s, layer), BOUND_PER_ORBIT)
+        tb = true_lower_bound(
+            reconf.chief, reconf.droe, reconf.window_s, layer, rows, plan=cf, primer_grid=pgrid
+        )
         gap = _gap_pct(cf.total_dv_mps, tb.bound_mps)
         certified = gap is not None and gap <= 100.0 * mg
         if scheme == "closed-form" or certified:
@@ -193,7 +202,7 @@ def plan_reconfiguration(
             )
             return _with(cf, lower_bound=tb.bound_mps, info=info, reconf=reconf, strict=strict)
     try:
-        opt = _optimum(reconf, naive, grid)
+        opt = _optimum(reconf, naive, grid, pgrid)
     except ConvergenceError as exc:
         if cf is None:
             raise

@@ -6,7 +6,7 @@ direction) reaching ``droe`` on the controlled rows through the layer's model co
 
     dv_LB(lam) = lam^T droe / max_{t in [0, t_f]} |B(t)^T lam|,      B(t) = Phi(t_f, t) Gamma(t).
 
-The convex optimum (``impulsive.optimal``) finds the best ``lam`` by an SOCP (~15 ms). Here a few
+The convex optimum (``impulsive.optimal``) finds the best ``lam`` by SOCPs and a Newton polish. Here a few
 candidate multipliers are tried instead, each giving a true bound whatever its quality:
 
 | candidate | multiplier direction | what it reproduces |
@@ -18,9 +18,10 @@ candidate multipliers are tried instead, each giving a true bound whatever its q
 | ``primer-of-plan`` | least squares ``B(t_k)^T lam = dv_k / |dv_k|`` at the plan's burns | the plan itself when it is optimal |
 | ``in+out`` | the best in-plane and out-of-plane ones, each scaled to max|p| = 1, weighted by their bounds | ``sqrt(LB_in^2 + LB_out^2)`` (Minkowski) |
 
-The maximum of ``|p(t)|`` is taken over the continuous window (a uniform grid of
-:data:`BOUND_PER_ORBIT` points per orbit brackets every local maximum near the largest, each refined
-by zooming, as ``optimal.primer.primer_maxima`` does; all candidates share the grid's matrices): the bound is as certified as the convex optimum's own. Unlike Eq. 21 / 22 as printed,
+The maximum of ``|p(t)|`` is taken over the continuous window: an UPPER estimate of it by branch and
+bound on a grid uniform in the burn anomaly (:data:`BOUND_PER_ORBIT` points per orbit,
+``optimal.primer.PrimerGrid.certified_max``, the same as the convex optimum's certificate; all
+candidates share the grid's matrices), so the bound is as certified as the optimum's own. Unlike Eq. 21 / 22 as printed,
 these bounds hold for every e and for plans with radial, tangential and cross-track components,
 because the maximum is computed through the model, not read from Table 1.
 
@@ -37,27 +38,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..constants import MU_EARTH
 from ..relative.roe import check_chief
 from .layers import check_layer
-from .problem import burn_effects_kernel, chief_rates_kernel
+from .optimal.primer import PrimerGrid
+from .optimal.response import ImpulseResponse
 
-#: Grid points per orbit of the chief's mean anomaly scanned for the maximum of |p| (near-circular): one
-#: sample per 2 deg of u. For an eccentric chief the grid is denser by the peak rate of the true anomaly,
-#: (1 + e)^2 / eta^3 (8.8 at e = 0.72), so that a step never sweeps more than 2 deg of true latitude.
-BOUND_PER_ORBIT = 180
-#: How much |p| can rise between two grid samples above the larger one, as a fraction of max|p|: |p|^2 is a
-#: trigonometric polynomial of degree <= 2 in the burn's latitude (Gamma holds sin u, cos u; the STM adds a
-#: slow rotation and terms linear in t), so its second derivative in u is at most 4 x 2 max|p|^2 and over
-#: half a step (1 deg) the rise is at most 8 (pi/180)^2 / 8 / 2 = 1.5e-4; 1e-3 leaves a factor 6.
-GRID_RISE = 1e-3
-#: Local maxima refined to continuous time per candidate (the largest on the grid); the others enter the
-#: maximum as their grid value times (1 + GRID_RISE), an upper estimate, so the bound stays a bound.
-MAX_REFINED = 24
-#: Zoom rounds and points per bracket of the refinement (spacing shrinks by 8 per round: after 4 rounds
-#: 1/8^4 of a grid step; the bracket's maximum is then known to a relative 1e-9).
-REFINE_ROUNDS = 4
-REFINE_POINTS = 9
+#: Grid points per orbit of the primer scan (uniform in the layer's burn anomaly: mean anomaly for the
+#: near-circular layers, true anomaly for the others, ``optimal.response.ImpulseResponse.angle_grid``): the
+#: grid the certified optimum scans too, so ``auto`` computes B(t) on it once for both.
+BOUND_PER_ORBIT = 360
 
 
 @dataclass(frozen=True)
@@ -94,57 +83,19 @@ class TrueBound:
         }
 
 
-def _matrix(c, window_s, spec, rates):
-    def f(t):
-        return burn_effects_kernel(c, t, window_s, spec, spec.stm, rates)
-
-    return f
-
-
-def _grid(window_s, period_s, e):
-    per_orbit = BOUND_PER_ORBIT * (1.0 + e) ** 2 / (1.0 - e * e) ** 1.5
-    return np.linspace(0.0, window_s, max(64, int(np.ceil(per_orbit * window_s / period_s)) + 1))
-
-
-def _refined_max(B_of, lam, tg, gj):
-    """Continuous-time max_t |B(t)^T lam| from its grid values ``gj`` on ``tg`` (an upper estimate where
-    maxima are not refined, see :data:`MAX_REFINED`)."""
-    K = tg.size
-    ismax = np.zeros(K, dtype=bool)
-    ismax[1:-1] = (gj[1:-1] >= gj[:-2]) & (gj[1:-1] >= gj[2:])
-    ismax[0] = gj[0] >= gj[1]
-    ismax[-1] = gj[-1] >= gj[-2]
-    idx = np.flatnonzero(ismax)
-    idx = idx[np.argsort(gj[idx])[::-1]]
-    top, rest = idx[:MAX_REFINED], idx[MAX_REFINED:]
-    best = float(gj[top].max())
-    lo, hi = tg[np.maximum(top - 1, 0)], tg[np.minimum(top + 1, K - 1)]
-    s = np.linspace(0.0, 1.0, REFINE_POINTS)
-    for _ in range(REFINE_ROUNDS):
-        T = lo[:, None] + (hi - lo)[:, None] * s[None, :]
-        F = np.linalg.norm(np.einsum("kij,i->kj", B_of(T.ravel()), lam), axis=1).reshape(T.shape)
-        jb = np.argmax(F, axis=1)
-        r = np.arange(T.shape[0])
-        best = max(best, float(F[r, jb].max()))
-        lo, hi = T[r, np.maximum(jb - 1, 0)], T[r, np.minimum(jb + 1, REFINE_POINTS - 1)]
-    # the last bracket is 2/8^4 of a grid step wide: |p| rises in it by < GRID_RISE / 8^8 relative
-    if rest.size:
-        best = max(best, float(gj[rest[0]]) * (1.0 + GRID_RISE))
-    return best
-
-
-def true_lower_bound(chief, droe, window_s, layer, rows, plan=None) -> TrueBound:
+def true_lower_bound(chief, droe, window_s, layer, rows, plan=None, primer_grid=None) -> TrueBound:
     """A true lower bound (m/s) on every plan reaching ``droe`` on ``rows`` within ``window_s`` through
     the control ``layer`` (see the module docstring). ``plan``: a :class:`~relorb.impulsive.plan.ManeuverPlan`
     whose burns suggest the ``primer-of-plan`` multiplier (optional). ``chief`` must be valid for the
-    layer's ROE set (as every Reconfiguration's is)."""
+    layer's ROE set (as every Reconfiguration's is). ``primer_grid``: an
+    :class:`~relorb.impulsive.optimal.primer.PrimerGrid` of the same chief, window and layer to reuse
+    (built here otherwise)."""
     spec = check_layer(layer)
     c = check_chief(chief, spec.kind)
     window_s = float(window_s)
-    rates = chief_rates_kernel(c, spec.flow)
-    B_of = _matrix(c, window_s, spec, rates)
-    a, e = float(c[0]), float(c[1])
-    period_s = 2.0 * np.pi * np.sqrt(a**3 / MU_EARTH)
+    if primer_grid is None:
+        primer_grid = PrimerGrid(ImpulseResponse(c, window_s, spec.name), BOUND_PER_ORBIT)
+    B_of = primer_grid.response.matrix
     d = np.asarray(droe, dtype=float)
     rows = tuple(rows)
     mask = np.zeros(6)
@@ -174,8 +125,7 @@ def true_lower_bound(chief, droe, window_s, layer, rows, plan=None) -> TrueBound
                 lams.append(lam)
     if not lams:
         return TrueBound(0.0, "none", np.zeros(6), {})
-    tg = _grid(window_s, period_s, e)
-    Bg = B_of(tg)
+    Bg = primer_grid.B
     L = np.array(lams)
     if "di" in names and any(n in names for n in ("da", "dlambda", "de")):
         g0 = np.linalg.norm(np.einsum("kij,mi->mkj", Bg, L), axis=2).max(axis=1)
@@ -194,7 +144,8 @@ def true_lower_bound(chief, droe, window_s, layer, rows, plan=None) -> TrueBound
     for j in np.argsort(optimistic)[::-1]:  # the grid maximum is <= the true one: an optimistic bound
         if optimistic[j] <= best:
             break
-        mx = _refined_max(B_of, L[j], tg, G[j])
+        # an UPPER estimate of the continuous max of |p| (branch and bound, PrimerGrid.certified_max)
+        mx = primer_grid.certified_max(L[j], G[j])[0]
         found[names[j]] = float(values[j] / mx)
         if found[names[j]] > best:
             best, best_j = found[names[j]], (j, mx)

@@ -60,9 +60,12 @@ def cluster_epochs(t, w, dt):
 
 
 def _min_support(A, b, max_combos=5000):
-    """Smallest subsets of columns of A (m, s) with b = A c, c >= 0 (NNLS), smallest size first.
+    """Smallest subsets of columns of A (m, s) with b = A c, c > 0, smallest size first.
 
-    Yields index tuples (at most ``max_combos`` subsets tried per size).
+    Yields index tuples (at most ``max_combos`` subsets tried per size). All subsets of one size are
+    solved at once (batched least squares through the pseudo-inverse): a subset of independent columns
+    reaches b with c > 0 exactly when its least-squares solution is positive with a zero residual, which
+    is then also its nonnegative least-squares solution (the caller re-checks every candidate plan).
     """
     A, b = _live_rows(A, b)
     m, s = A.shape
@@ -72,10 +75,13 @@ def _min_support(A, b, max_combos=5000):
     for k in range(1, min(m, s) + 1):
         if comb(s, k) > max_combos:
             return
-        for sub in combinations(range(s), k):
-            c, r = nnls(As[:, sub], bs)
-            if r <= 1e-6 * bn and np.all(c > 0):
-                yield sub
+        subs = np.array(list(combinations(range(s), k)), dtype=np.intp)  # (C, k)
+        Ak = np.moveaxis(As[:, subs], 0, 1)  # (C, m, k)
+        c = np.einsum("ckm,m->ck", np.linalg.pinv(Ak), bs)
+        r = np.linalg.norm(np.einsum("cmk,ck->cm", Ak, c) - bs, axis=1)
+        ok = (r <= 1e-6 * bn) & np.all(c > 0, axis=1)
+        for j in np.flatnonzero(ok):
+            yield tuple(int(i) for i in subs[j])
 
 
 def clean_plan(response, idx, b, lam, bound, epochs, sol, *, tol, burn_threshold, merge_fraction, peaks=None):

@@ -32,7 +32,7 @@ import numpy as np
 
 from ...errors import UnreachableTargetError
 from .cleanup import cluster_epochs
-from .primer import primer_maxima, primer_vector
+from .primer import PrimerGrid, primer_maxima, primer_vector
 from .response import ImpulseResponse
 from .result import finish_result
 from .socp import solve_fixed_epochs
@@ -78,6 +78,7 @@ def primer_iterative(
         out[rows] = lam_rows
         return out
 
+    pgrid = PrimerGrid(response, per_orbit)
     # step 0: coarse discrete problem, its burns merged per maximum -> initial impulse times
     k0 = max(8, int(np.ceil(initial_per_orbit * W / T)) + 1)
     t0 = np.linspace(0.0, W, k0)
@@ -105,7 +106,7 @@ def primer_iterative(
         if sol.cost > prev_cost * (1.0 + 1e-12):
             gain *= 0.5
         prev_cost = sol.cost
-        mx = primer_maxima(response, lam, per_orbit=per_orbit)
+        mx = primer_maxima(response, lam, grid=pgrid)
         bound = max(0.0, float(lam @ droe)) / mx.max_norm
         history.append((sol.cost, bound, mx.max_norm, int(times.size)))
         w = np.linalg.norm(sol.dv, axis=1)
@@ -143,7 +144,7 @@ def primer_iterative(
     final = solve_fixed_epochs(response.matrix(times)[:, rows], b)
     solves += 1
     lam = full(final.dual)
-    mx = primer_maxima(response, lam, per_orbit=per_orbit)
+    mx = primer_maxima(response, lam, grid=pgrid)
     keep = np.linalg.norm(final.dv, axis=1) > 1e-6 * max(final.cost, 1e-300)
     notes = [f"primer-iterative (Appendix A): {it + 1} iterations, {solves} fixed-time solves"]
     if not converged:
@@ -175,4 +176,5 @@ def primer_iterative(
         per_orbit=per_orbit,
         raise_on_failure=raise_on_failure,
         droe_j2=droe_j2,
+        primer_grid=pgrid,
     )

@@ -35,6 +35,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from scipy.optimize import nnls
 
 from ...constants import MU_EARTH
 from ...errors import ConvergenceError, InvalidInputError, UnreachableTargetError
@@ -44,7 +45,8 @@ from ..layers import check_layer, check_rows
 from ..problem import Reconfiguration, chief_at
 from .cleanup import clean_plan, dedupe_epochs, flat_fraction
 from .iterative import primer_iterative
-from .primer import primer_maxima
+from .polish import kkt_polish
+from .primer import PrimerGrid, primer_maxima, primer_vector
 from .response import ImpulseResponse
 from .result import OptimalResult, certified_bound, finish_result
 from .socp import solve_fixed_epochs
@@ -78,6 +80,86 @@ def _paper_bound(chief, droe, window_s, model, idx):
     return float(combined_lower_bound(lb_in, lb_out))
 
 
+def _same_response(pgrid, response, per_orbit):
+    r = pgrid.response
+    return (
+        pgrid.per_orbit == per_orbit
+        and r.model == response.model
+        and r.axes == response.axes
+        and r.window_s == response.window_s
+        and np.array_equal(r.chief, response.chief)
+    )
+
+
+def _polished(response, idx, b, droe, sol, epochs, mx, pgrid, *, tol, burn_threshold, merge_fraction):
+    """The exchange iterate ``(epochs, sol)`` polished by Newton on its burn clusters (:mod:`.polish`),
+    certified: returns ``(t, dv, lam, maxima, n_clusters)`` when the plan reaches the target (residual
+    <= 1e-10 of the largest target component) and the dual bound of the polished multiplier, with the
+    certified max|p|, is within ``tol`` of its cost; None otherwise (the exchange goes on)."""
+    rows = list(idx)
+    w = np.linalg.norm(sol.dv, axis=1)
+    sup = w > 1e-9 * max(sol.cost, 1e-300)
+    t_s, w_s = epochs[sup], w[sup]
+    if t_s.size == 0:
+        return None
+    dt = merge_fraction * response.period_s
+    grp = np.concatenate([[0], np.cumsum(np.diff(t_s) >= dt)])
+    wc = np.bincount(grp, weights=w_s)
+    tm = np.bincount(grp, weights=w_s * t_s) / wc
+    keep = wc > burn_threshold * sol.cost
+    tm, wc = tm[keep], wc[keep]
+    n_cl = tm.size
+    if n_cl == 0:
+        return None
+    peaks = mx.t_s[mx.norm >= 0.99]
+    if peaks.size:
+        j = np.argmin(np.abs(tm[:, None] - peaks[None, :]), axis=1)
+        tm = np.where(np.abs(peaks[j] - tm) <= dt, peaks[j], tm)
+    c0 = wc
+    if n_cl > len(rows):
+        # more clusters than rows (the optimum is not unique, e.g. |p| = 1 once per orbit): every
+        # nonnegative combination of burns along p at the maxima costs the same, so a basic one (at most
+        # m burns, nonnegative least squares) is polished
+        lam6 = np.zeros(6)
+        lam6[rows] = sol.dual
+        pk = primer_vector(response, lam6, tm)
+        A = np.einsum("kij,kj->ik", response.matrix(tm)[:, rows], pk / np.linalg.norm(pk, axis=1)[:, None])
+        sc = np.max(np.abs(A), axis=1)
+        sc = np.where(sc > 0, sc, 1.0)
+        cn, _ = nnls(A / sc[:, None], b / sc)
+        on = cn > 1e-9 * max(float(np.max(cn)), 1e-300)
+        if not np.any(on):
+            return None
+        tm, c0 = tm[on], cn[on]
+    subsets = [np.arange(tm.size)]
+    bmax = float(np.max(np.abs(b)))
+    for sub in subsets:
+        lam, tau, c, ok = kkt_polish(
+            response,
+            rows,
+            b,
+            sol.dual,
+            tm[sub],
+            c0[sub],
+        )
+        if not ok:
+            continue
+        lam6 = np.zeros(6)
+        lam6[rows] = lam
+        order = np.argsort(tau)
+        tau, c = tau[order], c[order]
+        dv = c[:, None] * primer_vector(response, lam6, tau)
+        res = float(np.max(np.abs(np.einsum("kij,kj->i", response.matrix(tau)[:, rows], dv) - b)))
+        if res > 1e-10 * bmax:
+            continue
+        m6 = primer_maxima(response, lam6, grid=pgrid, certify=True, min_fraction=0.7, rounds=4)
+        bound = certified_bound(lam6, droe, m6)
+        cost = float(np.sum(np.linalg.norm(dv, axis=1)))
+        if cost - bound <= tol * cost:
+            return tau, dv, lam6, m6, n_cl
+    return None
+
+
 def optimize(
     chief,
     droe,
@@ -97,6 +179,10 @@ def optimize(
     merge_fraction=2e-3,
     axes="rtn",
     droe_j2=None,
+    exchange_margin=0.25,
+    polish=True,
+    polish_gap=1e-3,
+    primer_grid=None,
 ):
     """Fuel-optimal impulsive plan reaching ``droe`` within ``window_s`` ([CD18] Eqs. 18-19).
 
@@ -109,7 +195,7 @@ def optimize(
     model : a layer of ``impulsive.layers.LAYERS`` ("j2-near-circular" Eq. 8/10, "kepler-eccentric"
         Eq. 12/13, "j2" Eq. 5 + Eq. 7, "kepler-near-circular" Eq. 12/10).
     rows : "all", "in-plane" ([0..3]), "out-of-plane" ([4, 5]) or indices: the ROE to reach.
-    grid : number of candidate epochs of the initial SOCP (uniform, ends included).
+    grid : number of candidate epochs of the initial SOCP (uniform in the burn anomaly, ends included).
     method : "convex" (grid SOCP + exchange refinement) or "primer-iterative" (Appendix A scheme).
     refine : move the burns to the local maxima of |p| and re-solve until the certificate closes.
     tol : relative optimality gap (cost vs dual bound) and primer-condition tolerance.
@@ -118,6 +204,12 @@ def optimize(
     axes : impulse axes allowed ("rtn" default, "rt", "t", "n", ... or indices 0..2): e.g. "t" gives
         the tangential-only optimum, the authority of the paper's triplets.
     merge_fraction : burns closer than this fraction of the orbital period are merged into one.
+    exchange_margin : an exchange step adds the local maxima of |p| above ``1 - exchange_margin``.
+    polish : once the exchange iterate is within ``polish_gap`` (relative) of its dual bound, Newton on
+        the continuous-time optimality conditions of its burn clusters (:mod:`.polish`); kept only if
+        certified (residual and dual bound within ``tol``), else the exchange goes on.
+    primer_grid : a :class:`~.primer.PrimerGrid` of the same chief, window, model and axes with
+        ``per_orbit`` points per orbit to reuse (e.g. the one of ``impulsive.certify.true_lower_bound``).
 
     Returns an :class:`OptimalResult` (success True). Raises :class:`ConvergenceError` with the
     partial result if the certificate does not close, :class:`UnreachableTargetError` if the
@@ -170,7 +262,17 @@ def optimize(
         out[list(idx)] = lam
         return out
 
-    epochs = np.linspace(0.0, response.window_s, grid)
+    pgrid = primer_grid
+    if pgrid is None or not _same_response(pgrid, response, per_orbit):
+        pgrid = PrimerGrid(response, per_orbit)  # B(t) on the primer scan, computed once for every step
+    # the initial epochs: uniform in the burn anomaly (mean anomaly for the near-circular layers, true
+    # anomaly for the others, so an eccentric orbit's perigee passes are sampled as densely as the rest)
+    alpha, t_of = response.angle_coordinate()
+    a_end = float(alpha(response.window_s)[()])
+    a0 = float(alpha(0.0)[()])
+    epochs = np.clip(t_of(np.linspace(a0, a_end, grid)), 0.0, response.window_s)
+    epochs[0], epochs[-1] = 0.0, response.window_s
+    epochs = dedupe_epochs(epochs, 1e-9 * response.period_s)
     B_grid = response.matrix(epochs)[:, list(idx)]
     try:
         try:
@@ -189,42 +291,83 @@ def optimize(
     history = []
     converged = False
     mx = None
+    polished = None
+    tries = 0
     it = 0
     for it in range(max_iter + 1):
         lam = full_dual(sol.dual)
-        mx = primer_maxima(response, lam, per_orbit=per_orbit)
+        # exchange steps scan |p| with the refined local maxima only (a lower estimate of max|p|);
+        # the certificate (the branch-and-bound upper estimate) is computed once that closes the gap
+        mx = primer_maxima(response, lam, grid=pgrid, certify=False, min_fraction=0.7, rounds=4)
         bound = certified_bound(lam, droe, mx)
+        if sol.cost == 0.0 or (sol.cost - bound) <= tol * sol.cost:
+            mx = primer_maxima(response, lam, grid=pgrid, certify=True, min_fraction=0.7, rounds=4)
+            bound = certified_bound(lam, droe, mx)
         history.append((sol.cost, bound, mx.max_norm, int(epochs.size)))
         if sol.cost == 0.0 or (sol.cost - bound) <= tol * sol.cost:
             converged = True
             break
+        if polish and refine and tries < 2 and (sol.cost - bound) <= polish_gap * sol.cost:
+            tries += 1
+            polished = _polished(
+                response,
+                idx,
+                b,
+                droe,
+                sol,
+                epochs,
+                mx,
+                pgrid,
+                tol=tol,
+                burn_threshold=burn_threshold,
+                merge_fraction=merge_fraction,
+            )
+            if polished is not None:
+                break
         if not refine or it == max_iter:
             break
         # exchange step: epochs at the local maxima of |p| that may be active, plus current burns
         # (monotone exchange: the current burn epochs are kept, so the cost never increases; the
         # new epochs are the local maxima of the current |p| that may become active)
         burns = np.linalg.norm(sol.dv, axis=1) > burn_threshold * sol.cost
-        cand = dedupe_epochs(np.concatenate([epochs[burns], mx.t_s[mx.norm >= 1.0 - 0.25]]), dt_merge)
+        cand = dedupe_epochs(
+            np.concatenate([epochs[burns], mx.t_s[mx.norm >= 1.0 - exchange_margin]]), dt_merge
+        )
         new_sol = solve_fixed_epochs(response.matrix(cand)[:, list(idx)], b)
         solves += 1
         epochs, sol = cand, new_sol
-
-    lam = full_dual(sol.dual)
-    bound = certified_bound(lam, droe, mx)
-    t_b, dv_b, n_ipm, solves_c = clean_plan(
-        response,
-        idx,
-        b,
-        lam,
-        bound,
-        epochs,
-        sol,
-        tol=tol,
-        burn_threshold=burn_threshold,
-        merge_fraction=merge_fraction,
-        peaks=mx.t_s[mx.norm >= 1.0 - 1e-3],
-    )
-    solves += solves_c
+    if polished is not None:
+        t_b, dv_b, lam, mx, n_ipm = polished
+        converged = True
+        history.append(
+            (
+                float(np.sum(np.linalg.norm(dv_b, axis=1))),
+                certified_bound(lam, droe, mx),
+                mx.max_norm,
+                int(t_b.size),
+            )
+        )
+    else:
+        if not mx.certified:
+            mx = primer_maxima(
+                response, full_dual(sol.dual), grid=pgrid, certify=True, min_fraction=0.7, rounds=4
+            )
+        lam = full_dual(sol.dual)
+        bound = certified_bound(lam, droe, mx)
+        t_b, dv_b, n_ipm, solves_c = clean_plan(
+            response,
+            idx,
+            b,
+            lam,
+            bound,
+            epochs,
+            sol,
+            tol=tol,
+            burn_threshold=burn_threshold,
+            merge_fraction=merge_fraction,
+            peaks=mx.t_s[mx.norm >= 1.0 - 1e-3],
+        )
+        solves += solves_c
     flat_frac, flat_run = flat_fraction(mx, 1e-7)
     flat = flat_run >= 5
     unique = (not flat) and n_ipm <= t_b.size
@@ -265,6 +408,7 @@ def optimize(
         per_orbit=per_orbit,
         raise_on_failure=refine,
         droe_j2=droe_j2,
+        primer_grid=pgrid,
     )
 
 

@@ -45,9 +45,146 @@ def primer_vector(response: ImpulseResponse, dual, t_s):
 
 
 def fine_grid(response: ImpulseResponse, per_orbit=360):
-    """Uniform epochs (s) over the window with ``per_orbit`` points per chief orbit (>= 64 in all)."""
-    k = max(64, int(np.ceil(per_orbit * response.window_s / response.period_s)) + 1)
-    return np.linspace(0.0, response.window_s, k)
+    """Epochs (s) over the window with ``per_orbit`` points per chief orbit (>= 64 in all), uniform in the
+    layer's anomaly (``ImpulseResponse.angle_grid``: uniform in time for the mean-angle layers)."""
+    return response.angle_grid(per_orbit)[0]
+
+
+#: Bound assumed on the third derivative of |p|^2 along the burn angle alpha (rad):
+#: |d^3 |p|^2 / d alpha^3| <= JERK max|p|^2. |p|^2 is a trigonometric polynomial of degree <= 2 in the
+#: latitude for the near-circular control matrices (Gamma holds sin u, cos u), so Bernstein's inequality
+#: gives 2^3 = 8; the STM's slow terms (linear in t) and the eccentric control matrix (rational in cos nu)
+#: are covered by the factor 2, and by the grid's own third differences when they are larger
+#: (:meth:`PrimerGrid.jerk`).
+JERK = 16.0
+#: Rounds of the certified maximisation (:meth:`PrimerGrid.certified_max`) and the fewest splits of a
+#: live interval per round.
+CERT_ROUNDS = 8
+CERT_SPLIT = 8
+#: Points per round the splits aim at when few intervals are live (one evaluation of B per round).
+CERT_POINTS = 256
+#: Relative accuracy the certified maximum stops at (its upper estimate is within this of a sample):
+#: far below the optimum's gap tolerance (1e-7).
+CERT_RTOL = 1e-11
+#: Most sub-intervals followed per round (|p| flat to round-off over a long stretch); beyond, the
+#: upper estimate of the current round is returned (still an upper estimate, less tight).
+CERT_MAX_INTERVALS = 20000
+
+
+def _rise(f2, w, k3):
+    """Upper estimates of how far f2 = |p|^2 rises above its larger end value on each interval of the
+    sampled sequences ``f2`` (n, S + 1) with spacings ``w`` (n,), for a third derivative |f2'''| <= k3 (n,).
+
+    On an interval of width w, f2 exceeds its linear interpolation by at most w^2 / 8 max |f2''|; the
+    second difference of three neighbouring samples is f2''(xi) w^2 at some xi within 2 w of every point
+    of the interval, so max |f2''| <= |second difference| / w^2 + 2 w k3. Returns (n, S)."""
+    d2 = np.abs(f2[:, 2:] - 2.0 * f2[:, 1:-1] + f2[:, :-2])  # (n, S - 1), centred on points 1..S-1
+    d2i = np.concatenate([d2[:, :1], d2], axis=1)  # interval j: the triple centred on j (j >= 1), or on 1
+    return d2i / 8.0 + k3[:, None] * w[:, None] ** 3 / 4.0
+
+
+class PrimerGrid:
+    """The fine scan of |p(t)| = |B(t)^T lam| of one response, its matrices computed once.
+
+    ``t_s`` (K,) epochs uniform in the layer's anomaly alpha (``ImpulseResponse.angle_grid``, step
+    ``step_rad``), ``B`` (K, 6, 3) = B(t_s). Every multiplier of an optimisation (exchange steps, the
+    certificate, the primer history) is scanned on the same matrices: ``norms(lam)`` is one product.
+
+    :meth:`certified_max` returns an UPPER estimate of the continuous maximum of |p|: on an interval of
+    width w, f = |p|^2 exceeds its linear interpolation by at most ``w^2 / 8 max|f''|``, and ``max|f''|``
+    is bounded by the sampled second difference plus ``2 w k3`` (:func:`_rise`, ``k3`` from
+    :data:`JERK`); intervals whose estimate exceeds the best sample are split (branch and bound) until
+    the estimate is within :data:`CERT_RTOL` of a sample. Units: t in s, alpha in rad, B in 1/(m/s),
+    lam in m/s.
+    """
+
+    def __init__(self, response: ImpulseResponse, per_orbit=360):
+        self.response = response
+        self.per_orbit = per_orbit
+        self.t_s, self.alpha, self.step_rad = response.angle_grid(per_orbit)
+        self.B = response.matrix_at_angle(self.alpha)[0]
+        self._Bt = np.ascontiguousarray(np.moveaxis(self.B, 1, 0).reshape(6, -1))  # (6, K * 3)
+
+    def primer(self, lam):
+        """p on the grid, (K, 3)."""
+        return (np.asarray(lam, dtype=float) @ self._Bt).reshape(-1, 3)
+
+    def norms(self, lam):
+        """|p| on the grid, (K,)."""
+        p = self.primer(lam)
+        return np.sqrt(np.einsum("kj,kj->k", p, p))
+
+    def _f_alpha(self, lam, a):
+        B, t = self.response.matrix_at_angle(a)
+        return np.linalg.norm(np.einsum("kij,i->kj", B, lam), axis=1), t
+
+    def jerk(self, g):
+        """k3 / max|p|^2 (1/rad^3) used for the grid values ``g`` = |p| (see :data:`JERK`)."""
+        f2 = g * g
+        if f2.size < 4 or not np.max(f2) > 0.0:
+            return JERK
+        d3 = np.max(np.abs(f2[3:] - 3.0 * f2[2:-1] + 3.0 * f2[1:-2] - f2[:-3])) / self.step_rad**3
+        return max(JERK, 2.0 * d3 / float(np.max(f2)))
+
+    def certified_max(self, lam, g=None, sample=None):
+        """(upper, best, t_best): ``upper`` >= max_t |p(t)| over the window (continuous, see the class
+        docstring), ``best`` the largest |p| sampled (<= the true maximum) at ``t_best`` (s).
+        ``g``: |p| on the grid if known; ``sample``: a (t_s, |p(t_s)|) already evaluated (e.g. a zoomed
+        local maximum), which only prunes the search sooner.
+
+        Branch and bound on the intervals of the grid: the supremum of |p|^2 on an interval is at most
+        its larger end value plus :func:`_rise`; intervals whose estimate exceeds the best sample are
+        split and re-estimated until the largest estimate is within :data:`CERT_RTOL` of the best sample.
+        """
+        lam = np.asarray(lam, dtype=float)
+        g = self.norms(lam) if g is None else g
+        j = int(np.argmax(g))
+        best, t_best = float(g[j]), float(self.t_s[j])
+        if sample is not None and sample[1] > best:
+            t_best, best = float(sample[0]), float(sample[1])
+        if best == 0.0 or g.size < 3:
+            return (float(np.max(g)) if g.size < 3 else 0.0), best, t_best
+        k3rel = self.jerk(g)
+        f2 = (g * g)[None, :]
+        w0 = np.array([self.step_rad])
+        # max|p|^2 =: U2 enters k3 = k3rel U2: U2 <= max f2 + max rise(k3rel U2) solved for U2 (rise is
+        # affine in U2), then every estimate below uses the current U2
+        r0 = _rise(f2, w0, np.array([0.0]))[0]
+        r1 = _rise(f2, w0, np.array([k3rel]))[0] - r0
+        m = float(np.max(f2))
+        c = float(np.max(r1))
+        U2 = (m + float(np.max(r0))) / (1.0 - c) if c < 0.5 else np.inf
+        if not np.isfinite(U2):
+            raise InvalidInputError(
+                f"the primer grid is too coarse for a certified maximum ({self.per_orbit} points per orbit)"
+            )
+        lo, hi = self.alpha[:-1], self.alpha[1:]
+        flo, fhi = g[:-1], g[1:]
+        up = np.sqrt(np.maximum(flo, fhi) ** 2 + r0 + r1 * U2)
+        for _ in range(CERT_ROUNDS):
+            live = up > best * (1.0 + CERT_RTOL)
+            n_live = int(np.count_nonzero(live))
+            if n_live == 0 or n_live * CERT_SPLIT > CERT_MAX_INTERVALS:
+                break
+            U2 = min(U2, float(np.max(up)) ** 2)
+            # few live intervals: split them finer (fewer rounds, i.e. fewer calls of B)
+            split = int(np.clip(CERT_POINTS // n_live, CERT_SPLIT, 1024))
+            s = np.arange(1, split) / split
+            lo, hi, flo, fhi = lo[live], hi[live], flo[live], fhi[live]
+            a = lo[:, None] + (hi - lo)[:, None] * s[None, :]  # (n, split - 1) interior points
+            fa, ta = self._f_alpha(lam, a.ravel())
+            fa = fa.reshape(a.shape)
+            jb = int(np.argmax(fa))
+            if fa.flat[jb] > best:
+                best, t_best = float(fa.flat[jb]), float(ta[jb])
+            ends = np.concatenate([lo[:, None], a, hi[:, None]], axis=1)
+            fends = np.concatenate([flo[:, None], fa, fhi[:, None]], axis=1)
+            w = (hi - lo) / split
+            rise = _rise(fends**2, w, np.full(w.shape, k3rel * U2)).ravel()
+            lo, hi = ends[:, :-1].ravel(), ends[:, 1:].ravel()
+            flo, fhi = fends[:, :-1].ravel(), fends[:, 1:].ravel()
+            up = np.sqrt(np.maximum(flo, fhi) ** 2 + rise)
+        return max(best, float(np.max(up))), best, t_best
 
 
 def _zoom_max(f, lo, hi, points=17, rounds=6):
@@ -92,11 +229,12 @@ class PrimerMaxima:
     |--------------|-------------------------------------------------|------|
     | t_s          | epochs of the local maxima, increasing           | s    |
     | norm         | |p| there                                         | -    |
-    | max_norm     | global max of |p| over the window                | -    |
+    | max_norm     | global max of |p| over the window: with ``certified`` an UPPER estimate (branch and bound, :meth:`PrimerGrid.certified_max`), else the largest refined sample | -    |
     | t_max_s      | where it is reached                              | s    |
     | grid_t_s     | the fine grid scanned                            | s    |
     | grid_norm    | |p| on that grid                                 | -    |
-    """
+    | certified    | ``max_norm`` is an upper estimate of the continuous maximum | - |
+    """  # noqa: E501
 
     t_s: np.ndarray
     norm: np.ndarray
@@ -104,22 +242,40 @@ class PrimerMaxima:
     t_max_s: float
     grid_t_s: np.ndarray
     grid_norm: np.ndarray
+    certified: bool = True
 
 
-def primer_maxima(response: ImpulseResponse, dual, *, per_orbit=360, max_refine=400) -> PrimerMaxima:
+def primer_maxima(
+    response: ImpulseResponse,
+    dual,
+    *,
+    per_orbit=360,
+    max_refine=400,
+    grid: PrimerGrid | None = None,
+    certify=True,
+    min_fraction=0.0,
+    rounds=6,
+) -> PrimerMaxima:
     """All local maxima of |p(t)| = |B(t)^T dual| on [0, t_f], refined to continuous time.
 
-    A fine uniform grid (``per_orbit`` points per orbit) brackets every local maximum (including
-    the window ends); each bracket is then maximised in continuous time. If more than
-    ``max_refine`` grid maxima exist (|p| flat to round-off), the largest ones are refined.
+    A fine grid uniform in the burn anomaly (``per_orbit`` points per orbit; ``grid`` a
+    :class:`PrimerGrid` of the response to reuse its matrices) brackets every local maximum (including
+    the window ends); each bracket is then maximised in continuous time (``rounds`` zooms). If more
+    than ``max_refine`` grid maxima exist (|p| flat to round-off), the largest ones are refined; grid
+    maxima below ``min_fraction`` of the largest are reported with their grid values, not refined.
+    With ``certify`` the global maximum ``max_norm`` is the certified upper estimate of
+    :meth:`PrimerGrid.certified_max` (>= every |p| in the window), so a weak-duality bound divided by it
+    is a true bound.
     """
     lam = np.asarray(dual, dtype=float)
+    if grid is None:
+        grid = PrimerGrid(response, per_orbit)
 
     def f(t):
         return np.linalg.norm(primer_vector(response, lam, t), axis=1)
 
-    tg = fine_grid(response, per_orbit)
-    g = f(tg)
+    tg = grid.t_s
+    g = grid.norms(lam)
     K = tg.size
     ismax = np.zeros(K, dtype=bool)
     ismax[1:-1] = (g[1:-1] >= g[:-2]) & (g[1:-1] >= g[2:])
@@ -128,18 +284,34 @@ def primer_maxima(response: ImpulseResponse, dual, *, per_orbit=360, max_refine=
     idx = np.flatnonzero(ismax)
     if idx.size > max_refine:
         idx = np.sort(idx[np.argsort(g[idx])[::-1][:max_refine]])
-    lo = tg[np.maximum(idx - 1, 0)]
-    hi = tg[np.minimum(idx + 1, K - 1)]
-    t_ref, f_ref = _zoom_max(f, lo, hi)
-    # a refined point never does worse than its grid point
-    better = f_ref >= g[idx]
-    t_ref = np.where(better, t_ref, tg[idx])
-    f_ref = np.where(better, f_ref, g[idx])
+    ref = g[idx] >= min_fraction * float(np.max(g[idx]))
+    t_ref, f_ref = tg[idx].copy(), g[idx].copy()
+    if np.any(ref):
+        ir = idx[ref]
+        lo = tg[np.maximum(ir - 1, 0)]
+        hi = tg[np.minimum(ir + 1, K - 1)]
+        tz, fz = _zoom_max(f, lo, hi, rounds=rounds)
+        # a refined point never does worse than its grid point
+        better = fz >= g[ir]
+        t_ref[ref] = np.where(better, tz, tg[ir])
+        f_ref[ref] = np.where(better, fz, g[ir])
     order = np.argsort(t_ref)
     t_ref, f_ref = t_ref[order], f_ref[order]
     j = int(np.argmax(f_ref))
+    max_norm, t_max = float(f_ref[j]), float(t_ref[j])
+    if certify:
+        upper, best, t_best = grid.certified_max(lam, g, sample=(t_max, max_norm))
+        if best > max_norm:
+            t_max = t_best
+        max_norm = max(upper, max_norm)
     return PrimerMaxima(
-        t_s=t_ref, norm=f_ref, max_norm=float(f_ref[j]), t_max_s=float(t_ref[j]), grid_t_s=tg, grid_norm=g
+        t_s=t_ref,
+        norm=f_ref,
+        max_norm=max_norm,
+        t_max_s=t_max,
+        grid_t_s=tg,
+        grid_norm=g,
+        certified=bool(certify),
     )
 
 
@@ -186,18 +358,19 @@ class PrimerCheck:
 
 
 def check_primer_conditions(
-    response: ImpulseResponse, dual, t_burns, dv_burns, *, tol=1e-5, per_orbit=360
+    response: ImpulseResponse, dual, t_burns, dv_burns, *, tol=1e-5, per_orbit=360, maxima=None
 ) -> PrimerCheck:
     """Check Lawden/Prussing's conditions ([CD18] App. A) for burns and a multiplier.
 
     ``t_burns`` (N,) s, ``dv_burns`` (N, 3) m/s, ``dual`` (6,) m/s. Holds when
     ``max|p| <= 1 + tol``, ``| |p(t_k)| - 1 | <= tol`` and the burns point along ``p``
     (angle <= sqrt(tol) rad); the slope condition is implied at interior burns (reported).
+    ``maxima``: the :func:`primer_maxima` of ``dual`` if already computed.
     """
     lam = np.asarray(dual, dtype=float)
     tb = np.atleast_1d(np.asarray(t_burns, dtype=float))
     dv = np.asarray(dv_burns, dtype=float).reshape(-1, 3)
-    mx = primer_maxima(response, lam, per_orbit=per_orbit)
+    mx = primer_maxima(response, lam, per_orbit=per_orbit) if maxima is None else maxima
     if tb.size:
         p = primer_vector(response, lam, tb)
         pn = np.linalg.norm(p, axis=1)

@@ -30,10 +30,14 @@ from ...constants import MU_EARTH
 from ...errors import InvalidInputError
 from ...orbit.elements import check_elements, state_cartesian_to_elements, state_elements_to_cartesian
 from ...orbit.frames import rtn_matrix
-from ...orbit.kepler import true_from_mean
+from ...orbit.kepler import eccentric_from_true, mean_from_eccentric, true_from_mean
 from ...orbit.secular import propagate_mean_j2
 from ...relative import control_input_matrix, roe_from_elements, stm
+from ...relative.control import _gamma_at_unchecked, gamma_elements_kernel
+from ...relative.roe import check_chief
+from ...relative.stm import stm_elements_kernel, stm_kernel
 from ..layers import Layer, check_layer
+from ..problem import burn_effects_kernel, chief_rates_kernel
 
 #: impulse axes by name (RTN order)
 AXES = {"rtn": (0, 1, 2), "rt": (0, 1), "t": (1,), "n": (2,), "tn": (1, 2), "r": (0,)}
@@ -134,15 +138,88 @@ class ImpulseResponse:
         """Control input matrices Gamma(t) (K, 6, 3), 1/(m/s)."""
         return _gamma(self.chief_at(t_s), self.layer.gamma)
 
+    def _kernel_chief(self):
+        """(chief validated for the layer's ROE set, its flow rates), computed once: the chief is
+        checked as ``relative.control_input_matrix`` checks it (InvalidOrbitError for an equatorial
+        chief, raised at the first :meth:`matrix` call as before)."""
+        cached = self.__dict__.get("_kc")
+        if cached is None:
+            c = check_chief(self.chief, self.kind)
+            cached = (c, chief_rates_kernel(c, self.layer.flow))
+            object.__setattr__(self, "_kc", cached)
+        return cached
+
     def matrix(self, t_s):
-        """B(t) = Phi(t_f, t) Gamma(t), (K, 6, 3) in 1/(m/s); t in [0, window_s]."""
+        """B(t) = Phi(t_f, t) Gamma(t), (K, 6, 3) in 1/(m/s); t in [0, window_s].
+
+        Evaluated by ``problem.burn_effects_kernel`` (the chief at ``c + rates t``, the layer's STM and
+        control matrix, no per-call input checks: the chief is validated once), the same numbers as
+        ``stm(chief_at(t), t_f - t) @ control_input_matrix(chief_at(t))``."""
         t = self._t(t_s)
-        c = self.chief_at(t)
-        phi = stm(c, self.window_s - t, model=self.stm_model)
-        B = phi @ _gamma(c, self.layer.gamma)
+        c, rates = self._kernel_chief()
+        layer = self.layer
+        B = burn_effects_kernel(c, t, self.window_s, layer, layer.stm, rates)
         if self.axes != (0, 1, 2):
             B[..., [j for j in range(3) if j not in self.axes]] = 0.0
         return B
+
+    def angle_coordinate(self):
+        """(alpha(t), t(alpha)) of the primer scans: the anomaly the layer's control matrix is written in
+        (mean anomaly M for the ``"mean"``-angle layers, true anomaly nu, unwrapped, for the ``"true"``
+        ones) as a function of t (s) and its inverse. Both flows move M linearly (``M0 + Mdot t``) with
+        a constant e, so ``t(nu) = (M(E(nu)) - M0) / Mdot`` is closed form (Kepler's equation
+        M = E - e sin E, no iteration). Returns two vectorised callables; alpha in rad."""
+        c, rates = self._kernel_chief()
+        M0, Mdot, e = float(c[5]), float(rates[5]), float(c[1])
+        if self.layer.angle == "mean" or e == 0.0:
+            return (lambda t: M0 + Mdot * np.asarray(t, dtype=float)), (
+                lambda a: (np.asarray(a, dtype=float) - M0) / Mdot
+            )
+
+        def alpha(t):
+            return true_from_mean(M0 + Mdot * np.asarray(t, dtype=float), e)
+
+        def t_of(a):
+            return (mean_from_eccentric(eccentric_from_true(np.asarray(a, dtype=float), e), e) - M0) / Mdot
+
+        return alpha, t_of
+
+    def matrix_at_angle(self, alpha):
+        """(B, t): B(t) (K, 6, 3) in 1/(m/s) at the epochs t = t(alpha) (s) of the anomalies ``alpha`` (rad,
+        :meth:`angle_coordinate`). Same numbers as ``matrix(t)`` up to round-off, without solving
+        Kepler's equation: the true anomaly the control matrix needs is ``alpha`` itself."""
+        a = np.atleast_1d(np.asarray(alpha, dtype=float))
+        _, t_of = self.angle_coordinate()
+        t = np.clip(t_of(a), 0.0, self.window_s)
+        c, rates = self._kernel_chief()
+        layer = self.layer
+        if layer.angle == "mean" or float(c[1]) == 0.0:
+            return self.matrix(t), t
+        ck = c + rates * t[:, None]
+        w = ck[:, 4]
+        if layer.gamma == "quasi-nonsingular":
+            phi = stm_kernel(ck, self.window_s - t, layer.stm)
+            G = _gamma_at_unchecked(ck, w + a, "quasi-nonsingular")
+        else:
+            phi = stm_elements_kernel(c[0], c[1], c[2], w, self.window_s - t, layer.stm)
+            G = gamma_elements_kernel(c[0], c[1], c[2], w, w + a, layer.gamma)
+        B = phi @ G
+        if self.axes != (0, 1, 2):
+            B[..., [j for j in range(3) if j not in self.axes]] = 0.0
+        return B, t
+
+    def angle_grid(self, per_orbit=360):
+        """Epochs (s) uniform in the layer's anomaly (:meth:`angle_coordinate`), ``per_orbit`` points per
+        revolution (>= 64 in all), the window ends included; returns ``(t_s, alpha_rad, step_rad)``.
+        For an eccentric chief a uniform time grid sweeps (1 + e)^2 / eta^3 times more true anomaly per
+        step at perigee (8.8 at e = 0.72) than on average; this grid sweeps the same angle everywhere."""
+        alpha, t_of = self.angle_coordinate()
+        a0, a1 = float(alpha(0.0)[()]), float(alpha(self.window_s)[()])
+        k = max(64, int(np.ceil(per_orbit * (a1 - a0) / (2.0 * np.pi))) + 1)
+        a = np.linspace(a0, a1, k)
+        t = np.clip(t_of(a), 0.0, self.window_s)
+        t[0], t[-1] = 0.0, self.window_s
+        return t, a, (a1 - a0) / (k - 1)
 
     def stm_full(self):
         """Phi(t_f, 0) of the model (6, 6)."""

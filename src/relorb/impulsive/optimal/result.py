@@ -195,12 +195,18 @@ def finish_result(
     per_orbit,
     raise_on_failure=True,
     droe_j2=None,
+    primer_grid=None,
 ):
     """Assemble the :class:`OptimalResult` of burns ``(t_b, dv_b)`` certified by ``lam`` (shared by
-    both methods); raises ConvergenceError with the result attached when it is not certified."""
+    both methods); raises ConvergenceError with the result attached when it is not certified.
+    ``mx`` is the :func:`~.primer.primer_maxima` of ``lam`` (its ``max_norm`` certified, the bound's
+    denominator); ``primer_grid`` the :class:`~.primer.PrimerGrid` it was scanned on (the primer history
+    is read from it)."""
     cost = float(np.sum(np.linalg.norm(dv_b, axis=1)))
     bound = certified_bound(lam, droe, mx)
-    cond = check_primer_conditions(response, lam, t_b, dv_b, tol=max(tol, 1e-6) * 10, per_orbit=per_orbit)
+    cond = check_primer_conditions(
+        response, lam, t_b, dv_b, tol=max(tol, 1e-6) * 10, per_orbit=per_orbit, maxima=mx
+    )
     info = OptimumInfo(
         dual_bound_mps=bound,
         primer_max=mx.max_norm,
@@ -242,7 +248,7 @@ def finish_result(
         dual_bound_mps=bound,
         primer_max=mx.max_norm,
         primer_t_s=tp,
-        primer=primer_vector(response, lam, tp),
+        primer=primer_vector(response, lam, tp) if primer_grid is None else primer_grid.primer(lam),
         residual_m=plan.residual_m,
         conditions=cond,
         unique=unique,
