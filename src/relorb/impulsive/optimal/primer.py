@@ -50,13 +50,13 @@ def fine_grid(response: ImpulseResponse, per_orbit=360):
     return response.angle_grid(per_orbit)[0]
 
 
-#: Bound assumed on the third derivative of |p|^2 along the burn angle alpha (rad):
-#: |d^3 |p|^2 / d alpha^3| <= JERK max|p|^2. |p|^2 is a trigonometric polynomial of degree <= 2 in the
+#: Bound assumed on the fourth derivative of |p|^2 along the burn angle alpha (rad):
+#: |d^4 |p|^2 / d alpha^4| <= SMOOTHNESS max|p|^2. |p|^2 is a trigonometric polynomial of degree <= 2 in the
 #: latitude for the near-circular control matrices (Gamma holds sin u, cos u), so Bernstein's inequality
-#: gives 2^3 = 8; the STM's slow terms (linear in t) and the eccentric control matrix (rational in cos nu)
-#: are covered by the factor 2, and by the grid's own third differences when they are larger
-#: (:meth:`PrimerGrid.jerk`).
-JERK = 16.0
+#: gives 2^4 = 16; the STM's slow terms (linear in t) and the eccentric control matrix (rational in cos nu)
+#: are covered by the factor 2, and by the grid's own fourth differences when they are larger
+#: (:meth:`PrimerGrid.smoothness`).
+SMOOTHNESS = 32.0
 #: Rounds of the certified maximisation (:meth:`PrimerGrid.certified_max`) and the fewest splits of a
 #: live interval per round.
 CERT_ROUNDS = 8
@@ -68,19 +68,25 @@ CERT_POINTS = 256
 CERT_RTOL = 1e-11
 #: Most sub-intervals followed per round (|p| flat to round-off over a long stretch); beyond, the
 #: upper estimate of the current round is returned (still an upper estimate, less tight).
-CERT_MAX_INTERVALS = 20000
+CERT_MAX_INTERVALS = 50000
 
 
-def _rise(f2, w, k3):
+def _rise(f2, w, k4):
     """Upper estimates of how far f2 = |p|^2 rises above its larger end value on each interval of the
-    sampled sequences ``f2`` (n, S + 1) with spacings ``w`` (n,), for a third derivative |f2'''| <= k3 (n,).
+    sampled sequences ``f2`` (n, S + 1), S >= 3, with spacings ``w`` (n,), for a fourth derivative bounded
+    by ``k4`` (n,). Returns (n, S).
 
-    On an interval of width w, f2 exceeds its linear interpolation by at most w^2 / 8 max |f2''|; the
-    second difference of three neighbouring samples is f2''(xi) w^2 at some xi within 2 w of every point
-    of the interval, so max |f2''| <= |second difference| / w^2 + 2 w k3. Returns (n, S)."""
-    d2 = np.abs(f2[:, 2:] - 2.0 * f2[:, 1:-1] + f2[:, :-2])  # (n, S - 1), centred on points 1..S-1
-    d2i = np.concatenate([d2[:, :1], d2], axis=1)  # interval j: the triple centred on j (j >= 1), or on 1
-    return d2i / 8.0 + k3[:, None] * w[:, None] ** 3 / 4.0
+    On an interval of width w, f2 exceeds its linear interpolation by at most w^2 / 8 max |f2''|. A
+    stencil of four neighbouring samples covering the interval gives the second difference
+    f2''(xi) w^2 and the third difference f2'''(eta) w^3 (xi, eta in its span of 3 w); hence on the
+    interval max |f2'''| <= |d3| / w^3 + 3 w k4 and max |f2''| <= |d2| / w^2 + 3 w max |f2'''|, i.e.
+    the rise is at most |d2| / 8 + 3 |d3| / 8 + 9 k4 w^4 / 8 (small where |p| is flat)."""
+    S = f2.shape[1] - 1
+    s0 = np.clip(np.arange(S) - 1, 0, S - 3)  # stencil s0 .. s0 + 3 covers interval j = [j, j + 1]
+    f0, f1, fb, f3 = f2[:, s0], f2[:, s0 + 1], f2[:, s0 + 2], f2[:, s0 + 3]
+    d2 = np.maximum(np.abs(f0 - 2.0 * f1 + fb), np.abs(f1 - 2.0 * fb + f3))
+    d3 = np.abs(f3 - 3.0 * fb + 3.0 * f1 - f0)
+    return d2 / 8.0 + 3.0 * d3 / 8.0 + 9.0 * k4[:, None] * w[:, None] ** 4 / 8.0
 
 
 class PrimerGrid:
@@ -92,10 +98,10 @@ class PrimerGrid:
 
     :meth:`certified_max` returns an UPPER estimate of the continuous maximum of |p|: on an interval of
     width w, f = |p|^2 exceeds its linear interpolation by at most ``w^2 / 8 max|f''|``, and ``max|f''|``
-    is bounded by the sampled second difference plus ``2 w k3`` (:func:`_rise`, ``k3`` from
-    :data:`JERK`); intervals whose estimate exceeds the best sample are split (branch and bound) until
-    the estimate is within :data:`CERT_RTOL` of a sample. Units: t in s, alpha in rad, B in 1/(m/s),
-    lam in m/s.
+    is bounded by the sampled second and third differences plus a ``w^2 k4`` term (:func:`_rise`,
+    ``k4`` from :data:`SMOOTHNESS`); intervals whose estimate exceeds the best sample are split (branch
+    and bound) until the estimate is within :data:`CERT_RTOL` of a sample. Units: t in s, alpha in rad,
+    B in 1/(m/s), lam in m/s.
     """
 
     def __init__(self, response: ImpulseResponse, per_orbit=360):
@@ -118,13 +124,13 @@ class PrimerGrid:
         B, t = self.response.matrix_at_angle(a)
         return np.linalg.norm(np.einsum("kij,i->kj", B, lam), axis=1), t
 
-    def jerk(self, g):
-        """k3 / max|p|^2 (1/rad^3) used for the grid values ``g`` = |p| (see :data:`JERK`)."""
+    def smoothness(self, g):
+        """k4 / max|p|^2 (1/rad^4) used for the grid values ``g`` = |p| (see :data:`SMOOTHNESS`)."""
         f2 = g * g
-        if f2.size < 4 or not np.max(f2) > 0.0:
-            return JERK
-        d3 = np.max(np.abs(f2[3:] - 3.0 * f2[2:-1] + 3.0 * f2[1:-2] - f2[:-3])) / self.step_rad**3
-        return max(JERK, 2.0 * d3 / float(np.max(f2)))
+        if f2.size < 5 or not np.max(f2) > 0.0:
+            return SMOOTHNESS
+        d4 = np.abs(f2[4:] - 4.0 * f2[3:-1] + 6.0 * f2[2:-2] - 4.0 * f2[1:-3] + f2[:-4])
+        return max(SMOOTHNESS, 2.0 * float(np.max(d4)) / self.step_rad**4 / float(np.max(f2)))
 
     def certified_max(self, lam, g=None, sample=None):
         """(upper, best, t_best): ``upper`` >= max_t |p(t)| over the window (continuous, see the class
@@ -144,13 +150,13 @@ class PrimerGrid:
             t_best, best = float(sample[0]), float(sample[1])
         if best == 0.0 or g.size < 3:
             return (float(np.max(g)) if g.size < 3 else 0.0), best, t_best
-        k3rel = self.jerk(g)
+        k4rel = self.smoothness(g)
         f2 = (g * g)[None, :]
         w0 = np.array([self.step_rad])
-        # max|p|^2 =: U2 enters k3 = k3rel U2: U2 <= max f2 + max rise(k3rel U2) solved for U2 (rise is
+        # max|p|^2 =: U2 enters k4 = k4rel U2: U2 <= max f2 + max rise(k4rel U2) solved for U2 (rise is
         # affine in U2), then every estimate below uses the current U2
         r0 = _rise(f2, w0, np.array([0.0]))[0]
-        r1 = _rise(f2, w0, np.array([k3rel]))[0] - r0
+        r1 = _rise(f2, w0, np.array([k4rel]))[0] - r0
         m = float(np.max(f2))
         c = float(np.max(r1))
         U2 = (m + float(np.max(r0))) / (1.0 - c) if c < 0.5 else np.inf
@@ -180,7 +186,7 @@ class PrimerGrid:
             ends = np.concatenate([lo[:, None], a, hi[:, None]], axis=1)
             fends = np.concatenate([flo[:, None], fa, fhi[:, None]], axis=1)
             w = (hi - lo) / split
-            rise = _rise(fends**2, w, np.full(w.shape, k3rel * U2)).ravel()
+            rise = _rise(fends**2, w, np.full(w.shape, k4rel * U2)).ravel()
             lo, hi = ends[:, :-1].ravel(), ends[:, 1:].ravel()
             flo, fhi = fends[:, :-1].ravel(), fends[:, 1:].ravel()
             up = np.sqrt(np.maximum(flo, fhi) ** 2 + rise)
