@@ -102,19 +102,31 @@ def _polished(response, idx, b, droe, sol, epochs, mx, pgrid, *, tol, burn_thres
     t_s, w_s = epochs[sup], w[sup]
     if t_s.size == 0:
         return None
+    # one cluster per maximum of |p|: the burns within 1/20 orbit of a local maximum of the current |p|
+    # go to it (the interior-point solution spreads a burn over neighbouring epochs on both sides of
+    # the maximum); the others are chained by ``merge_fraction`` of an orbit
     dt = merge_fraction * response.period_s
-    grp = np.concatenate([[0], np.cumsum(np.diff(t_s) >= dt)])
+    peaks = mx.t_s[mx.norm >= 0.9]
+    key = np.full(t_s.size, -1)
+    if peaks.size:
+        j = np.argmin(np.abs(t_s[:, None] - peaks[None, :]), axis=1)
+        near = np.abs(peaks[j] - t_s) <= 0.05 * response.period_s
+        key = np.where(near, j, -1)
+    chain = np.concatenate([[0], np.cumsum(np.diff(t_s) >= dt)]) + (peaks.size + 1)
+    key = np.where(key >= 0, key, chain)
+    _, grp = np.unique(key, return_inverse=True)
     wc = np.bincount(grp, weights=w_s)
     tm = np.bincount(grp, weights=w_s * t_s) / wc
+    gk = np.bincount(grp, weights=key.astype(float)) / np.bincount(grp)  # the group's key
+    if peaks.size:  # a cluster of a maximum sits at the maximum
+        tm = np.where(gk < peaks.size, peaks[np.clip(gk, 0, peaks.size - 1).astype(int)], tm)
     keep = wc > burn_threshold * sol.cost
     tm, wc = tm[keep], wc[keep]
+    order = np.argsort(tm)
+    tm, wc = tm[order], wc[order]
     n_cl = tm.size
     if n_cl == 0:
         return None
-    peaks = mx.t_s[mx.norm >= 0.99]
-    if peaks.size:
-        j = np.argmin(np.abs(tm[:, None] - peaks[None, :]), axis=1)
-        tm = np.where(np.abs(peaks[j] - tm) <= dt, peaks[j], tm)
     c0 = wc
     if n_cl > len(rows):
         # more clusters than rows (the optimum is not unique, e.g. |p| = 1 once per orbit): every
@@ -152,7 +164,8 @@ def _polished(response, idx, b, droe, sol, epochs, mx, pgrid, *, tol, burn_thres
         res = float(np.max(np.abs(np.einsum("kij,kj->i", response.matrix(tau)[:, rows], dv) - b)))
         if res > 1e-10 * bmax:
             continue
-        m6 = primer_maxima(response, lam6, grid=pgrid, certify=True, min_fraction=0.7, rounds=4)
+        # the certificate only (branch and bound); the local maxima are not zoomed (no exchange step follows)
+        m6 = primer_maxima(response, lam6, grid=pgrid, certify=True, min_fraction=2.0)
         bound = certified_bound(lam6, droe, m6)
         cost = float(np.sum(np.linalg.norm(dv, axis=1)))
         if cost - bound <= tol * cost:
