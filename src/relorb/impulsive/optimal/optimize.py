@@ -127,32 +127,23 @@ def _polished(response, idx, b, droe, sol, epochs, mx, pgrid, *, tol, burn_thres
     n_cl = tm.size
     if n_cl == 0:
         return None
-    c0 = wc
-    if n_cl > len(rows):
-        # more clusters than rows (the optimum is not unique, e.g. |p| = 1 once per orbit): every
-        # nonnegative combination of burns along p at the maxima costs the same, so a basic one (at most
-        # m burns, nonnegative least squares) is polished
-        lam6 = np.zeros(6)
-        lam6[rows] = sol.dual
-        pk = primer_vector(response, lam6, tm)
-        A = np.einsum("kij,kj->ik", response.matrix(tm)[:, rows], pk / np.linalg.norm(pk, axis=1)[:, None])
-        sc = np.max(np.abs(A), axis=1)
-        sc = np.where(sc > 0, sc, 1.0)
-        cn, _ = nnls(A / sc[:, None], b / sc)
-        on = cn > 1e-9 * max(float(np.max(cn)), 1e-300)
-        if not np.any(on):
-            return None
-        tm, c0 = tm[on], cn[on]
-    subsets = [np.arange(tm.size)]
+    # the starts polished: all the clusters (when they can be a basis, n <= m), then a basic subset of
+    # them (nonnegative least squares: at most m burns). Every nonnegative combination of burns along p
+    # at maxima with |p| = 1 costs the same, so when the optimum is not unique (e.g. |p| = 1 once per
+    # orbit) or a cluster is superfluous, a basic one is an optimum as good as any
+    starts = [(tm, wc)] if n_cl <= len(rows) else []
+    basic = _basic_start(response, rows, b, sol.dual, tm)
+    if basic is not None and (n_cl > len(rows) or basic[0].size < n_cl):
+        starts.append(basic)
     bmax = float(np.max(np.abs(b)))
-    for sub in subsets:
+    for t_start, c_start in starts:
         lam, tau, c, ok = kkt_polish(
             response,
             rows,
             b,
             sol.dual,
-            tm[sub],
-            c0[sub],
+            t_start,
+            c_start,
         )
         if not ok:
             continue
@@ -171,6 +162,23 @@ def _polished(response, idx, b, droe, sol, epochs, mx, pgrid, *, tol, burn_thres
         if cost - bound <= tol * cost:
             return tau, dv, lam6, m6, n_cl
     return None
+
+
+def _basic_start(response, rows, b, lam_rows, t):
+    """(t, c) of a basic nonnegative combination of unit burns along p at the epochs ``t`` reaching ``b``
+    (nonnegative least squares: at most m burns), or None."""
+    lam6 = np.zeros(6)
+    lam6[rows] = lam_rows
+    pk = primer_vector(response, lam6, t)
+    nk = np.linalg.norm(pk, axis=1)
+    if not np.all(nk > 0):
+        return None
+    A = np.einsum("kij,kj->ik", response.matrix(t)[:, rows], pk / nk[:, None])
+    sc = np.max(np.abs(A), axis=1)
+    sc = np.where(sc > 0, sc, 1.0)
+    cn, _ = nnls(A / sc[:, None], b / sc)
+    on = cn > 1e-9 * max(float(np.max(cn)), 1e-300)
+    return (t[on], cn[on]) if np.any(on) else None
 
 
 def optimize(
@@ -196,6 +204,7 @@ def optimize(
     polish=True,
     polish_gap=1e-3,
     primer_grid=None,
+    first_tol=1e-9,
 ):
     """Fuel-optimal impulsive plan reaching ``droe`` within ``window_s`` ([CD18] Eqs. 18-19).
 
@@ -221,6 +230,7 @@ def optimize(
     polish : once the exchange iterate is within ``polish_gap`` (relative) of its dual bound, Newton on
         the continuous-time optimality conditions of its burn clusters (:mod:`.polish`); kept only if
         certified (residual and dual bound within ``tol``), else the exchange goes on.
+    first_tol : clarabel tolerance of the initial grid SOCP (the exchange steps and the polish refine it).
     primer_grid : a :class:`~.primer.PrimerGrid` of the same chief, window, model and axes with
         ``per_orbit`` points per orbit to reuse (e.g. the one of ``impulsive.certify.true_lower_bound``).
 
@@ -290,7 +300,7 @@ def optimize(
     try:
         try:
             # the 6-variable dual form is ~1.5x faster on large grids; the primal form is the fallback
-            sol = solve_fixed_epochs(B_grid, b, formulation="dual", tol=1e-9)
+            sol = solve_fixed_epochs(B_grid, b, formulation="dual", tol=first_tol)
         except ConvergenceError:
             sol = solve_fixed_epochs(B_grid, b, formulation="primal")
     except UnreachableTargetError as exc:
