@@ -80,6 +80,7 @@ def _optimum(reconf, naive, grid, primer_grid=None):
         scenario=reconf.name,
         droe_j2=reconf.droe_j2,
         primer_grid=primer_grid,
+        per_orbit=BOUND_PER_ORBIT,
     )
 
 

@@ -44,9 +44,10 @@ from .optimal.primer import PrimerGrid
 from .optimal.response import ImpulseResponse
 
 #: Grid points per orbit of the primer scan (uniform in the layer's burn anomaly: mean anomaly for the
-#: near-circular layers, true anomaly for the others, ``optimal.response.ImpulseResponse.angle_grid``): the
-#: grid the certified optimum scans too, so ``auto`` computes B(t) on it once for both.
-BOUND_PER_ORBIT = 360
+#: near-circular layers, true anomaly for the others, ``optimal.response.ImpulseResponse.angle_grid``): one
+#: sample per 2 deg. ``auto`` scans the certified optimum on the same grid, so B(t) is computed once for
+#: both; the branch and bound of the certified max|p| makes the grid's density a matter of speed only.
+BOUND_PER_ORBIT = 180
 
 
 @dataclass(frozen=True)

@@ -27,9 +27,12 @@ import numpy as np
 
 #: Step of the central differences of B(t), as a fraction of 1/n (s).
 DT_FRACTION = 1e-4
-#: Newton iterations at most; the residual tolerance (relative, per block) that ends them.
+#: Newton iterations at most; the residual tolerance (relative, per block) that ends them. The
+#: stationarity rows are met to STATIONARITY_TOL only: their central difference carries a round-off of
+#: ~eps / DT_FRACTION = 2e-12, and an epoch off the maximum by d changes |p| there by O(d^2) only.
 MAX_NEWTON = 10
 NEWTON_TOL = 1e-12
+STATIONARITY_TOL = 1e-9
 
 
 def _newton(response, rows, b, lam, tau, c, *, max_iter=MAX_NEWTON):
@@ -73,7 +76,7 @@ def _newton(response, rows, b, lam, tau, c, *, max_iter=MAX_NEWTON):
         done = (
             np.linalg.norm(F1) <= NEWTON_TOL * bn
             and np.max(np.abs(F2)) <= NEWTON_TOL
-            and (nf == 0 or np.max(np.abs(F3)) * inv_n <= NEWTON_TOL)
+            and (nf == 0 or np.max(np.abs(F3)) * inv_n <= STATIONARITY_TOL)
         )
         if done:
             return lam, tau, c, True
