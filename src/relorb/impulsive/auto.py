@@ -45,6 +45,9 @@ DEFAULT_MAX_GAP = 0.01
 #: exchange steps and the Newton polish then move the burns to continuous time, so the grid only needs to
 #: bracket the active maxima of |p|; ``relorb optimize`` keeps 600). Chosen in ``benchmarks/bench_auto.py``.
 AUTO_GRID = 200
+#: ... and the coarse grid used when the closed form's burns and the maxima of its bound's multiplier are
+#: added to it (``auto`` falling back to the optimum): the exchange steps only need a start that spans.
+WARM_GRID = 48
 
 
 def _with(plan, *, lower_bound, info, reconf, strict):
@@ -68,8 +71,10 @@ def _gap_pct(total, bound):
     return 0.0 if -1e-6 < gap <= 1e3 * CERT_RTOL else gap
 
 
-def _optimum(reconf, naive, grid, primer_grid=None):
+def _optimum(reconf, naive, grid, primer_grid=None, initial_epochs=None):
     layer = layer_of(reconf.model, naive)
+    if initial_epochs is not None:
+        grid = max(2, min(grid, WARM_GRID))
     return optimize(
         reconf.chief,
         reconf.droe,
@@ -81,6 +86,7 @@ def _optimum(reconf, naive, grid, primer_grid=None):
         droe_j2=reconf.droe_j2,
         primer_grid=primer_grid,
         per_orbit=BOUND_PER_ORBIT,
+        initial_epochs=initial_epochs,
     )
 
 
@@ -203,7 +209,15 @@ def plan_reconfiguration(
             )
             return _with(cf, lower_bound=tb.bound_mps, info=info, reconf=reconf, strict=strict)
     try:
-        opt = _optimum(reconf, naive, grid, pgrid)
+        warm = None
+        if cf is not None and tb.which != "none":
+            # warm start: the closed form's epochs and the local maxima of its bound's |p| (>= 0.5)
+            g = pgrid.norms(tb.dual)
+            ismax = np.zeros(g.size, dtype=bool)
+            ismax[1:-1] = (g[1:-1] >= g[:-2]) & (g[1:-1] >= g[2:])
+            ismax[[0, -1]] = True
+            warm = np.concatenate([[m.t_s for m in cf.maneuvers], pgrid.t_s[ismax & (g >= 0.5 * g.max())]])
+        opt = _optimum(reconf, naive, grid, pgrid, warm)
     except ConvergenceError as exc:
         if cf is None:
             raise

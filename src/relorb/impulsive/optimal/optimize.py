@@ -62,6 +62,8 @@ __all__ = [
 
 #: Largest candidate-epoch grid accepted (memory grows as grid x 6 x 3).
 MAX_GRID = 20000
+#: Newton polishes tried per optimisation (each once the exchange iterate is within ``polish_gap``).
+MAX_POLISH_TRIES = 4
 
 
 def _paper_bound(chief, droe, window_s, model, idx):
@@ -205,6 +207,7 @@ def optimize(
     polish_gap=1e-3,
     primer_grid=None,
     first_tol=1e-9,
+    initial_epochs=None,
 ):
     """Fuel-optimal impulsive plan reaching ``droe`` within ``window_s`` ([CD18] Eqs. 18-19).
 
@@ -230,6 +233,8 @@ def optimize(
     polish : once the exchange iterate is within ``polish_gap`` (relative) of its dual bound, Newton on
         the continuous-time optimality conditions of its burn clusters (:mod:`.polish`); kept only if
         certified (residual and dual bound within ``tol``), else the exchange goes on.
+    initial_epochs : epochs (s) added to the initial grid (e.g. a closed-form plan's burns and the maxima
+        of a multiplier's |p|: a coarse ``grid`` then suffices).
     first_tol : clarabel tolerance of the initial grid SOCP (the exchange steps and the polish refine it).
     primer_grid : a :class:`~.primer.PrimerGrid` of the same chief, window, model and axes with
         ``per_orbit`` points per orbit to reuse (e.g. the one of ``impulsive.certify.true_lower_bound``).
@@ -295,6 +300,10 @@ def optimize(
     a0 = float(alpha(0.0)[()])
     epochs = np.clip(t_of(np.linspace(a0, a_end, grid)), 0.0, response.window_s)
     epochs[0], epochs[-1] = 0.0, response.window_s
+    if initial_epochs is not None:
+        extra = np.asarray(initial_epochs, dtype=float)
+        extra = extra[np.isfinite(extra) & (extra >= 0.0) & (extra <= response.window_s)]
+        epochs = np.concatenate([epochs, extra])
     epochs = dedupe_epochs(epochs, 1e-9 * response.period_s)
     B_grid = response.matrix(epochs)[:, list(idx)]
     try:
@@ -330,7 +339,7 @@ def optimize(
         if sol.cost == 0.0 or (sol.cost - bound) <= tol * sol.cost:
             converged = True
             break
-        if polish and refine and tries < 2 and (sol.cost - bound) <= polish_gap * sol.cost:
+        if polish and refine and tries < MAX_POLISH_TRIES and (sol.cost - bound) <= polish_gap * sol.cost:
             tries += 1
             polished = _polished(
                 response,
