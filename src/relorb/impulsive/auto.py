@@ -45,9 +45,6 @@ DEFAULT_MAX_GAP = 0.01
 #: exchange steps and the Newton polish then move the burns to continuous time, so the grid only needs to
 #: bracket the active maxima of |p|; ``relorb optimize`` keeps 600). Chosen in ``benchmarks/bench_auto.py``.
 AUTO_GRID = 200
-#: ... and the coarse grid used when the closed form's burns and the maxima of its bound's multiplier are
-#: added to it (``auto`` falling back to the optimum): the exchange steps only need a start that spans.
-WARM_GRID = 48
 
 
 def _with(plan, *, lower_bound, info, reconf, strict):
@@ -73,8 +70,6 @@ def _gap_pct(total, bound):
 
 def _optimum(reconf, naive, grid, primer_grid=None, initial_epochs=None):
     layer = layer_of(reconf.model, naive)
-    if initial_epochs is not None:
-        grid = max(2, min(grid, WARM_GRID))
     return optimize(
         reconf.chief,
         reconf.droe,
@@ -211,7 +206,9 @@ def plan_reconfiguration(
     try:
         warm = None
         if cf is not None and tb.which != "none":
-            # warm start: the closed form's epochs and the local maxima of its bound's |p| (>= 0.5)
+            # warm start: the closed form's epochs and the local maxima of its bound's |p| (>= 0.5 of the
+            # largest) join the initial grid (measured in benchmarks/bench_auto.py: the exchange then finds
+            # the active maxima in fewer steps; on a coarser grid it sometimes needs more)
             g = pgrid.norms(tb.dual)
             ismax = np.zeros(g.size, dtype=bool)
             ismax[1:-1] = (g[1:-1] >= g[:-2]) & (g[1:-1] >= g[2:])
