@@ -126,10 +126,9 @@ def true_lower_bound(chief, droe, window_s, layer, rows, plan=None, primer_grid=
                 lams.append(lam)
     if not lams:
         return TrueBound(0.0, "none", np.zeros(6), {})
-    Bg = primer_grid.B
     L = np.array(lams)
     if "di" in names and any(n in names for n in ("da", "dlambda", "de")):
-        g0 = np.linalg.norm(np.einsum("kij,mi->mkj", Bg, L), axis=2).max(axis=1)
+        g0 = primer_grid.norms_of(L).max(axis=1)
         opt0 = np.where(g0 > 0, (L @ b) / np.where(g0 > 0, g0, 1.0), 0.0)
         j_in = max((j for j, n in enumerate(names) if n in ("da", "dlambda", "de")), key=lambda j: opt0[j])
         j_out = names.index("di")
@@ -138,13 +137,19 @@ def true_lower_bound(chief, droe, window_s, layer, rows, plan=None, primer_grid=
         names.append("in+out")
         L = np.vstack([L, lam])
     values = L @ b
-    G = np.linalg.norm(np.einsum("kij,mi->mkj", Bg, L), axis=2)  # (m, K) grid |p|
+    G = primer_grid.norms_of(L)  # (m, K) grid |p|
     gmax = G.max(axis=1)
     optimistic = np.where((values > 0) & (gmax > 0), values / np.where(gmax > 0, gmax, 1.0), 0.0)
-    found, best_j, best = {}, None, 0.0
+    found, best_j, best, done = {}, None, 0.0, []
     for j in np.argsort(optimistic)[::-1]:  # the grid maximum is <= the true one: an optimistic bound
         if optimistic[j] <= best:
             break
+        # a multiplier parallel to one refined already gives the same bound (e.g. a primer-of-plan equal
+        # to the de multiplier): not refined again
+        u = L[j] / np.linalg.norm(L[j])
+        if any(abs(float(u @ L[i])) / np.linalg.norm(L[i]) > 1.0 - 1e-12 for i in done):
+            continue
+        done.append(j)
         # an UPPER estimate of the continuous max of |p| (branch and bound, PrimerGrid.certified_max)
         mx = primer_grid.certified_max(L[j], G[j])[0]
         found[names[j]] = float(values[j] / mx)

@@ -111,14 +111,28 @@ class PrimerGrid:
         self.B = response.matrix_at_angle(self.alpha)[0]
         self._Bt = np.ascontiguousarray(np.moveaxis(self.B, 1, 0).reshape(6, -1))  # (6, K * 3)
 
+    def _combine(self, lams):
+        """sum_i lams[:, i] B[:, i, :] on the grid, (m, K * 3): six multiply-adds of whole rows (no BLAS
+        call: a threaded BLAS on a shared machine made this product 20x slower than the arithmetic)."""
+        lams = np.asarray(lams, dtype=float)
+        out = lams[:, 0, None] * self._Bt[0]
+        for i in range(1, 6):
+            if np.any(lams[:, i]):
+                out += lams[:, i, None] * self._Bt[i]
+        return out
+
     def primer(self, lam):
         """p on the grid, (K, 3)."""
-        return (np.asarray(lam, dtype=float) @ self._Bt).reshape(-1, 3)
+        return self._combine(np.asarray(lam, dtype=float)[None, :])[0].reshape(-1, 3)
+
+    def norms_of(self, lams):
+        """|p| on the grid of several multipliers ``lams`` (m, 6): (m, K)."""
+        P = self._combine(lams).reshape(len(lams), -1, 3)
+        return np.sqrt(np.einsum("mkj,mkj->mk", P, P))
 
     def norms(self, lam):
         """|p| on the grid, (K,)."""
-        p = self.primer(lam)
-        return np.sqrt(np.einsum("kj,kj->k", p, p))
+        return self.norms_of(np.asarray(lam, dtype=float)[None, :])[0]
 
     def _f_alpha(self, lam, a):
         B, t = self.response.matrix_at_angle(a)
