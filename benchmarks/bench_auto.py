@@ -9,10 +9,12 @@ reconfigurations (the generator of ``tests/impulsive/test_auto.py``), each in th
 * ``optimal``: the certified optimum alone (``scheme="optimal"``).
 
 Each is timed as the best of ``--repeat`` calls (the load of a shared machine only slows calls down);
-the table prints ms and the ratios auto / closed and auto / optimal, and the worst auto time against
-the target of 20 ms. Absolute times depend on the machine: the load average is printed beside them.
+the table prints ms and the ratios auto / closed and auto / optimal, the worst auto time against the
+target of 20 ms, and the worst auto time and auto / closed ratio separately for the two paths (closed
+form certified; optimum computed). Absolute times depend on the machine: the load average is printed
+beside them (before and after the run). ``--cpu`` times process CPU instead of wall clock.
 
-Run: python benchmarks/bench_auto.py [--repeat N] [--random N]
+Run: python benchmarks/bench_auto.py [--repeat N] [--random N] [--cpu]
 """
 
 import argparse
@@ -35,8 +37,9 @@ TARGET_MS = 20.0
 
 def best_ms(f, repeat):
     """Best wall time of ``repeat`` calls, ms. With ``CPU = True`` the process CPU time instead: on a machine
-    shared with other jobs the wall time counts the waits for a core, the CPU time does not (one thread:
-    numpy/BLAS run single-threaded here), so it is the closer estimate of an idle machine's wall time."""
+    shared with other jobs the wall time counts the waits for a core, the CPU time does not, so it is the
+    closer estimate of an idle machine's wall time (OpenBLAS may run 2 threads: its CPU time then counts
+    both; the planners' hot loops do not call BLAS on large arrays)."""
     out = []
     clock = time.process_time if CPU else time.perf_counter
     for _ in range(repeat):
@@ -75,6 +78,7 @@ def main():
         f"{'auto/opt':>8s}  used         gap %"
     )
     worst = 0.0
+    paths = {"closed-form": [], "optimal": []}
     for label, r in cases:
         try:
             closed_form(r)
@@ -85,13 +89,22 @@ def main():
         t_a = best_ms(lambda r=r: plan_reconfiguration(r, scheme="auto"), args.repeat)
         t_o = best_ms(lambda r=r: plan_reconfiguration(r, scheme="optimal"), max(1, args.repeat // 2))
         worst = max(worst, t_a)
+        paths[p.info["scheme_used"]].append((t_a, t_a / t_c if t_c == t_c else float("nan")))
         print(
             f"{label:28s} {t_c:9.2f} {t_a:8.2f} {t_o:8.2f} {t_a / t_c:11.1f} {t_a / t_o:8.2f}  "
             f"{p.info['scheme_used']:12s} {p.info['gap_pct']:.3g}"
         )
+    for used, rows in paths.items():
+        if rows:
+            ta = [a for a, _ in rows]
+            ratio = [q for _, q in rows if q == q]
+            print(
+                f"auto using {used:11s}: {len(rows):2d} cases, worst {max(ta):.1f} ms, auto/closed "
+                f"{min(ratio):.1f}..{max(ratio):.1f}"
+            )
     print(
         f"worst auto: {worst:.1f} ms (target <= {TARGET_MS:g} ms on this machine: "
-        f"{'met' if worst <= TARGET_MS else 'NOT met'})"
+        f"{'met' if worst <= TARGET_MS else 'NOT met'}); load average now {os.getloadavg()[0]:.1f}"
     )
 
 
