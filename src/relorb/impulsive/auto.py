@@ -4,16 +4,17 @@
 
 | scheme | what it returns | cost (this machine, ratios in ``benchmarks/bench_auto.py``) |
 |---|---|---|
-| ``"closed-form"`` | the closed forms of [CD18] Sec. V-VI (``closed_form.planner``), as the paper | ~0.1-0.5 ms |
-| ``"optimal"`` | the certified convex optimum (``optimal.optimize``) of the same problem | ~15 ms |
-| ``"auto"`` | the closed form when it is within ``max_gap`` of a TRUE lower bound, else the optimum | the closed form + the bound, or + the optimum |
+| ``"closed-form"`` | the closed forms of [CD18] Sec. V-VI (``closed_form.planner``), as the paper | ~0.4-5 ms |
+| ``"optimal"`` | the certified convex optimum (``optimal.optimize``) of the same problem | ~15-35 ms |
+| ``"auto"`` | the closed form when it is within ``max_gap`` of a TRUE lower bound, else the optimum | the closed form + the bound (~3-11 ms), or + the optimum (~20-35 ms) |
 
 The "same problem" is the reconfiguration's control layer (``layers.layer_of(model, naive)``), its
 Eq. 15 target and its ``control`` rows; the optimum's burns may point anywhere (RTN). ``auto``'s
 bound is the cheap weak-duality bound of :mod:`relorb.impulsive.certify` (which reproduces Eq. 22
 where that is a bound, and is a bound for every e); when the closed form is not certified by it,
-the optimum is computed and certified by its own dual bound ([CD18] App. A). So the plan ``auto``
-returns costs at most ``(1 + max_gap)`` times the optimum, and never less than it (the optimum is
+the optimum is computed (warm-started from the closed form's epochs and the maxima of the bound's
+primer, on the bound's own scan of B(t)) and certified by its own dual bound ([CD18] App. A). So the
+plan ``auto`` returns costs at most ``(1 + max_gap)`` times the optimum, and never less than it (the optimum is
 the minimum).
 
 Every plan of this module carries ``lower_bound_mps`` (a true bound) and an :class:`AutoInfo`

@@ -33,8 +33,8 @@ from ...orbit.frames import rtn_matrix
 from ...orbit.kepler import eccentric_from_true, mean_from_eccentric, true_from_mean
 from ...orbit.secular import propagate_mean_j2
 from ...relative import control_input_matrix, roe_from_elements, stm
-from ...relative.control import _gamma_at_unchecked, gamma_elements_kernel
-from ...relative.roe import check_chief
+from ...relative.control import gamma_elements_kernel
+from ...relative.roe import check_chief, qns_jacobian_kernel
 from ...relative.stm import stm_elements_kernel, stm_kernel
 from ..layers import Layer, check_layer
 from ..problem import burn_effects_kernel, chief_rates_kernel
@@ -199,7 +199,9 @@ class ImpulseResponse:
         w = ck[:, 4]
         if layer.gamma == "quasi-nonsingular":
             phi = stm_kernel(ck, self.window_s - t, layer.stm)
-            G = _gamma_at_unchecked(ck, w + a, "quasi-nonsingular")
+            # Eq. 13 carried to the Eq. 4 set, as relative.control does for "quasi-nonsingular"
+            G = gamma_elements_kernel(c[0], c[1], c[2], w, w + a, "eccentric")
+            G = qns_jacobian_kernel(ck, "eccentric") @ G
         else:
             phi = stm_elements_kernel(c[0], c[1], c[2], w, self.window_s - t, layer.stm)
             G = gamma_elements_kernel(c[0], c[1], c[2], w, w + a, layer.gamma)
