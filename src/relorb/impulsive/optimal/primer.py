@@ -45,9 +45,166 @@ def primer_vector(response: ImpulseResponse, dual, t_s):
 
 
 def fine_grid(response: ImpulseResponse, per_orbit=360):
-    """Uniform epochs (s) over the window with ``per_orbit`` points per chief orbit (>= 64 in all)."""
-    k = max(64, int(np.ceil(per_orbit * response.window_s / response.period_s)) + 1)
-    return np.linspace(0.0, response.window_s, k)
+    """Epochs (s) over the window with ``per_orbit`` points per chief orbit (>= 64 in all), uniform in the
+    layer's anomaly (``ImpulseResponse.angle_grid``: uniform in time for the mean-angle layers)."""
+    return response.angle_grid(per_orbit)[0]
+
+
+#: Bound assumed on the fourth derivative of |p|^2 along the burn angle alpha (rad):
+#: |d^4 |p|^2 / d alpha^4| <= SMOOTHNESS max|p|^2. |p|^2 is a trigonometric polynomial of degree <= 2 in the
+#: latitude for the near-circular control matrices (Gamma holds sin u, cos u), so Bernstein's inequality
+#: gives 2^4 = 16; the STM's slow terms (linear in t) and the eccentric control matrix (rational in cos nu)
+#: are covered by the factor 2, and by the grid's own fourth differences when they are larger
+#: (:meth:`PrimerGrid.smoothness`).
+SMOOTHNESS = 32.0
+#: Rounds of the certified maximisation (:meth:`PrimerGrid.certified_max`) and the fewest splits of a
+#: live interval per round.
+CERT_ROUNDS = 8
+CERT_SPLIT = 8
+#: Points per round the splits aim at when few intervals are live (one evaluation of B per round).
+CERT_POINTS = 256
+#: Relative accuracy the certified maximum stops at (its upper estimate is within this of a sample):
+#: far below the optimum's gap tolerance (1e-7).
+CERT_RTOL = 1e-11
+#: Most sub-intervals followed per round (|p| flat to round-off over a long stretch); beyond, the
+#: upper estimate of the current round is returned (still an upper estimate, less tight).
+CERT_MAX_INTERVALS = 50000
+
+
+def _rise(f2, w, k4):
+    """Upper estimates of how far f2 = |p|^2 rises above its larger end value on each interval of the
+    sampled sequences ``f2`` (n, S + 1), S >= 3, with spacings ``w`` (n,), for a fourth derivative bounded
+    by ``k4`` (n,). Returns (n, S).
+
+    On an interval of width w, f2 exceeds its linear interpolation by at most w^2 / 8 max |f2''|. A
+    stencil of four neighbouring samples covering the interval gives the second difference
+    f2''(xi) w^2 and the third difference f2'''(eta) w^3 (xi, eta in its span of 3 w); hence on the
+    interval max |f2'''| <= |d3| / w^3 + 3 w k4 and max |f2''| <= |d2| / w^2 + 3 w max |f2'''|, i.e.
+    the rise is at most |d2| / 8 + 3 |d3| / 8 + 9 k4 w^4 / 8 (small where |p| is flat)."""
+    S = f2.shape[1] - 1
+    s0 = np.clip(np.arange(S) - 1, 0, S - 3)  # stencil s0 .. s0 + 3 covers interval j = [j, j + 1]
+    f0, f1, fb, f3 = f2[:, s0], f2[:, s0 + 1], f2[:, s0 + 2], f2[:, s0 + 3]
+    d2 = np.maximum(np.abs(f0 - 2.0 * f1 + fb), np.abs(f1 - 2.0 * fb + f3))
+    d3 = np.abs(f3 - 3.0 * fb + 3.0 * f1 - f0)
+    return d2 / 8.0 + 3.0 * d3 / 8.0 + 9.0 * k4[:, None] * w[:, None] ** 4 / 8.0
+
+
+class PrimerGrid:
+    """The fine scan of |p(t)| = |B(t)^T lam| of one response, its matrices computed once.
+
+    ``t_s`` (K,) epochs uniform in the layer's anomaly alpha (``ImpulseResponse.angle_grid``, step
+    ``step_rad``), ``B`` (K, 6, 3) = B(t_s). Every multiplier of an optimisation (exchange steps, the
+    certificate, the primer history) is scanned on the same matrices: ``norms(lam)`` is one product.
+
+    :meth:`certified_max` returns an UPPER estimate of the continuous maximum of |p|: on an interval of
+    width w, f = |p|^2 exceeds its linear interpolation by at most ``w^2 / 8 max|f''|``, and ``max|f''|``
+    is bounded by the sampled second and third differences plus a ``w^2 k4`` term (:func:`_rise`,
+    ``k4`` from :data:`SMOOTHNESS`); intervals whose estimate exceeds the best sample are split (branch
+    and bound) until the estimate is within :data:`CERT_RTOL` of a sample. Units: t in s, alpha in rad,
+    B in 1/(m/s), lam in m/s.
+    """
+
+    def __init__(self, response: ImpulseResponse, per_orbit=360):
+        self.response = response
+        self.per_orbit = per_orbit
+        self.t_s, self.alpha, self.step_rad = response.angle_grid(per_orbit)
+        self.B = response.matrix_at_angle(self.alpha)[0]
+        self._Bt = np.ascontiguousarray(np.moveaxis(self.B, 1, 0).reshape(6, -1))  # (6, K * 3)
+
+    def _combine(self, lams):
+        """sum_i lams[:, i] B[:, i, :] on the grid, (m, K * 3): six multiply-adds of whole rows (no BLAS
+        call: a threaded BLAS on a shared machine made this product 20x slower than the arithmetic)."""
+        lams = np.asarray(lams, dtype=float)
+        out = lams[:, 0, None] * self._Bt[0]
+        for i in range(1, 6):
+            if np.any(lams[:, i]):
+                out += lams[:, i, None] * self._Bt[i]
+        return out
+
+    def primer(self, lam):
+        """p on the grid, (K, 3)."""
+        return self._combine(np.asarray(lam, dtype=float)[None, :])[0].reshape(-1, 3)
+
+    def norms_of(self, lams):
+        """|p| on the grid of several multipliers ``lams`` (m, 6): (m, K)."""
+        P = self._combine(lams).reshape(len(lams), -1, 3)
+        return np.sqrt(np.einsum("mkj,mkj->mk", P, P))
+
+    def norms(self, lam):
+        """|p| on the grid, (K,)."""
+        return self.norms_of(np.asarray(lam, dtype=float)[None, :])[0]
+
+    def _f_alpha(self, lam, a):
+        B, t = self.response.matrix_at_angle(a)
+        return np.linalg.norm(np.einsum("kij,i->kj", B, lam), axis=1), t
+
+    def smoothness(self, g):
+        """k4 / max|p|^2 (1/rad^4) used for the grid values ``g`` = |p| (see :data:`SMOOTHNESS`)."""
+        f2 = g * g
+        if f2.size < 5 or not np.max(f2) > 0.0:
+            return SMOOTHNESS
+        d4 = np.abs(f2[4:] - 4.0 * f2[3:-1] + 6.0 * f2[2:-2] - 4.0 * f2[1:-3] + f2[:-4])
+        return max(SMOOTHNESS, 2.0 * float(np.max(d4)) / self.step_rad**4 / float(np.max(f2)))
+
+    def certified_max(self, lam, g=None, sample=None):
+        """(upper, best, t_best): ``upper`` >= max_t |p(t)| over the window (continuous, see the class
+        docstring), ``best`` the largest |p| sampled (<= the true maximum) at ``t_best`` (s).
+        ``g``: |p| on the grid if known; ``sample``: a (t_s, |p(t_s)|) already evaluated (e.g. a zoomed
+        local maximum), which only prunes the search sooner.
+
+        Branch and bound on the intervals of the grid: the supremum of |p|^2 on an interval is at most
+        its larger end value plus :func:`_rise`; intervals whose estimate exceeds the best sample are
+        split and re-estimated until the largest estimate is within :data:`CERT_RTOL` of the best sample.
+        """
+        lam = np.asarray(lam, dtype=float)
+        g = self.norms(lam) if g is None else g
+        j = int(np.argmax(g))
+        best, t_best = float(g[j]), float(self.t_s[j])
+        if sample is not None and sample[1] > best:
+            t_best, best = float(sample[0]), float(sample[1])
+        if best == 0.0 or g.size < 3:
+            return (float(np.max(g)) if g.size < 3 else 0.0), best, t_best
+        k4rel = self.smoothness(g)
+        f2 = (g * g)[None, :]
+        w0 = np.array([self.step_rad])
+        # max|p|^2 =: U2 enters k4 = k4rel U2: U2 <= max f2 + max rise(k4rel U2) solved for U2 (rise is
+        # affine in U2), then every estimate below uses the current U2
+        r0 = _rise(f2, w0, np.array([0.0]))[0]
+        r1 = _rise(f2, w0, np.array([k4rel]))[0] - r0
+        m = float(np.max(f2))
+        c = float(np.max(r1))
+        U2 = (m + float(np.max(r0))) / (1.0 - c) if c < 0.5 else np.inf
+        if not np.isfinite(U2):
+            raise InvalidInputError(
+                f"the primer grid is too coarse for a certified maximum ({self.per_orbit} points per orbit)"
+            )
+        lo, hi = self.alpha[:-1], self.alpha[1:]
+        flo, fhi = g[:-1], g[1:]
+        up = np.sqrt(np.maximum(flo, fhi) ** 2 + r0 + r1 * U2)
+        for _ in range(CERT_ROUNDS):
+            live = up > best * (1.0 + CERT_RTOL)
+            n_live = int(np.count_nonzero(live))
+            if n_live == 0 or n_live * CERT_SPLIT > CERT_MAX_INTERVALS:
+                break
+            U2 = min(U2, float(np.max(up)) ** 2)
+            # few live intervals: split them finer (fewer rounds, i.e. fewer calls of B)
+            split = int(np.clip(CERT_POINTS // n_live, CERT_SPLIT, 1024))
+            s = np.arange(1, split) / split
+            lo, hi, flo, fhi = lo[live], hi[live], flo[live], fhi[live]
+            a = lo[:, None] + (hi - lo)[:, None] * s[None, :]  # (n, split - 1) interior points
+            fa, ta = self._f_alpha(lam, a.ravel())
+            fa = fa.reshape(a.shape)
+            jb = int(np.argmax(fa))
+            if fa.flat[jb] > best:
+                best, t_best = float(fa.flat[jb]), float(ta[jb])
+            ends = np.concatenate([lo[:, None], a, hi[:, None]], axis=1)
+            fends = np.concatenate([flo[:, None], fa, fhi[:, None]], axis=1)
+            w = (hi - lo) / split
+            rise = _rise(fends**2, w, np.full(w.shape, k4rel * U2)).ravel()
+            lo, hi = ends[:, :-1].ravel(), ends[:, 1:].ravel()
+            flo, fhi = fends[:, :-1].ravel(), fends[:, 1:].ravel()
+            up = np.sqrt(np.maximum(flo, fhi) ** 2 + rise)
+        return max(best, float(np.max(up))), best, t_best
 
 
 def _zoom_max(f, lo, hi, points=17, rounds=6):
@@ -92,11 +249,12 @@ class PrimerMaxima:
     |--------------|-------------------------------------------------|------|
     | t_s          | epochs of the local maxima, increasing           | s    |
     | norm         | |p| there                                         | -    |
-    | max_norm     | global max of |p| over the window                | -    |
+    | max_norm     | global max of |p| over the window: with ``certified`` an UPPER estimate (branch and bound, :meth:`PrimerGrid.certified_max`), else the largest refined sample | -    |
     | t_max_s      | where it is reached                              | s    |
     | grid_t_s     | the fine grid scanned                            | s    |
     | grid_norm    | |p| on that grid                                 | -    |
-    """
+    | certified    | ``max_norm`` is an upper estimate of the continuous maximum | - |
+    """  # noqa: E501
 
     t_s: np.ndarray
     norm: np.ndarray
@@ -104,22 +262,40 @@ class PrimerMaxima:
     t_max_s: float
     grid_t_s: np.ndarray
     grid_norm: np.ndarray
+    certified: bool = True
 
 
-def primer_maxima(response: ImpulseResponse, dual, *, per_orbit=360, max_refine=400) -> PrimerMaxima:
+def primer_maxima(
+    response: ImpulseResponse,
+    dual,
+    *,
+    per_orbit=360,
+    max_refine=400,
+    grid: PrimerGrid | None = None,
+    certify=True,
+    min_fraction=0.0,
+    rounds=6,
+) -> PrimerMaxima:
     """All local maxima of |p(t)| = |B(t)^T dual| on [0, t_f], refined to continuous time.
 
-    A fine uniform grid (``per_orbit`` points per orbit) brackets every local maximum (including
-    the window ends); each bracket is then maximised in continuous time. If more than
-    ``max_refine`` grid maxima exist (|p| flat to round-off), the largest ones are refined.
+    A fine grid uniform in the burn anomaly (``per_orbit`` points per orbit; ``grid`` a
+    :class:`PrimerGrid` of the response to reuse its matrices) brackets every local maximum (including
+    the window ends); each bracket is then maximised in continuous time (``rounds`` zooms). If more
+    than ``max_refine`` grid maxima exist (|p| flat to round-off), the largest ones are refined; grid
+    maxima below ``min_fraction`` of the largest are reported with their grid values, not refined.
+    With ``certify`` the global maximum ``max_norm`` is the certified upper estimate of
+    :meth:`PrimerGrid.certified_max` (>= every |p| in the window), so a weak-duality bound divided by it
+    is a true bound.
     """
     lam = np.asarray(dual, dtype=float)
+    if grid is None:
+        grid = PrimerGrid(response, per_orbit)
 
     def f(t):
         return np.linalg.norm(primer_vector(response, lam, t), axis=1)
 
-    tg = fine_grid(response, per_orbit)
-    g = f(tg)
+    tg = grid.t_s
+    g = grid.norms(lam)
     K = tg.size
     ismax = np.zeros(K, dtype=bool)
     ismax[1:-1] = (g[1:-1] >= g[:-2]) & (g[1:-1] >= g[2:])
@@ -128,18 +304,34 @@ def primer_maxima(response: ImpulseResponse, dual, *, per_orbit=360, max_refine=
     idx = np.flatnonzero(ismax)
     if idx.size > max_refine:
         idx = np.sort(idx[np.argsort(g[idx])[::-1][:max_refine]])
-    lo = tg[np.maximum(idx - 1, 0)]
-    hi = tg[np.minimum(idx + 1, K - 1)]
-    t_ref, f_ref = _zoom_max(f, lo, hi)
-    # a refined point never does worse than its grid point
-    better = f_ref >= g[idx]
-    t_ref = np.where(better, t_ref, tg[idx])
-    f_ref = np.where(better, f_ref, g[idx])
+    ref = g[idx] >= min_fraction * float(np.max(g[idx]))
+    t_ref, f_ref = tg[idx].copy(), g[idx].copy()
+    if np.any(ref):
+        ir = idx[ref]
+        lo = tg[np.maximum(ir - 1, 0)]
+        hi = tg[np.minimum(ir + 1, K - 1)]
+        tz, fz = _zoom_max(f, lo, hi, rounds=rounds)
+        # a refined point never does worse than its grid point
+        better = fz >= g[ir]
+        t_ref[ref] = np.where(better, tz, tg[ir])
+        f_ref[ref] = np.where(better, fz, g[ir])
     order = np.argsort(t_ref)
     t_ref, f_ref = t_ref[order], f_ref[order]
     j = int(np.argmax(f_ref))
+    max_norm, t_max = float(f_ref[j]), float(t_ref[j])
+    if certify:
+        upper, best, t_best = grid.certified_max(lam, g, sample=(t_max, max_norm))
+        if best > max_norm:
+            t_max = t_best
+        max_norm = max(upper, max_norm)
     return PrimerMaxima(
-        t_s=t_ref, norm=f_ref, max_norm=float(f_ref[j]), t_max_s=float(t_ref[j]), grid_t_s=tg, grid_norm=g
+        t_s=t_ref,
+        norm=f_ref,
+        max_norm=max_norm,
+        t_max_s=t_max,
+        grid_t_s=tg,
+        grid_norm=g,
+        certified=bool(certify),
     )
 
 
@@ -186,18 +378,19 @@ class PrimerCheck:
 
 
 def check_primer_conditions(
-    response: ImpulseResponse, dual, t_burns, dv_burns, *, tol=1e-5, per_orbit=360
+    response: ImpulseResponse, dual, t_burns, dv_burns, *, tol=1e-5, per_orbit=360, maxima=None
 ) -> PrimerCheck:
     """Check Lawden/Prussing's conditions ([CD18] App. A) for burns and a multiplier.
 
     ``t_burns`` (N,) s, ``dv_burns`` (N, 3) m/s, ``dual`` (6,) m/s. Holds when
     ``max|p| <= 1 + tol``, ``| |p(t_k)| - 1 | <= tol`` and the burns point along ``p``
     (angle <= sqrt(tol) rad); the slope condition is implied at interior burns (reported).
+    ``maxima``: the :func:`primer_maxima` of ``dual`` if already computed.
     """
     lam = np.asarray(dual, dtype=float)
     tb = np.atleast_1d(np.asarray(t_burns, dtype=float))
     dv = np.asarray(dv_burns, dtype=float).reshape(-1, 3)
-    mx = primer_maxima(response, lam, per_orbit=per_orbit)
+    mx = primer_maxima(response, lam, per_orbit=per_orbit) if maxima is None else maxima
     if tb.size:
         p = primer_vector(response, lam, tb)
         pn = np.linalg.norm(p, axis=1)
