@@ -25,6 +25,7 @@ from ..output import progress
 from .first_guess import linearised_guess
 from .newton import newton_solve
 from .problem import ClusterProblem
+from .shooting import JACOBIAN_TOL, shooting_residual
 
 
 @dataclass(frozen=True)
@@ -102,6 +103,10 @@ def solve_continuation(
     verbose=True,
     on_step=None,
     restart=True,
+    jacobian="broyden",
+    adaptive=False,
+    max_decades=2.0,
+    jac_tol=JACOBIAN_TOL,
 ):
     """Solve the TPBVP at increasing q (warm start from the previous q). If a step fails, the
     step in log q is halved (down to a ratio ``min_ratio``). Without ``z0`` the first guess is
@@ -109,7 +114,20 @@ def solve_continuation(
     :class:`ConvergenceError` (with the last converged :class:`TPBVPSolution` as ``result``) if
     the continuation cannot reach the last q. ``on_step(q, z, iterations)`` is called after every
     converged step (used to checkpoint). With ``restart``, a stalled step (a fold of the solution
-    branch in q) is retried from a fresh :func:`linearised_guess` at the next scheduled q."""
+    branch in q) is retried from a fresh :func:`linearised_guess` at the next scheduled q.
+
+    ``jacobian``: the Newton mode of :func:`~relorb.cluster.newton.newton_solve` ("broyden": one exact
+    variational Jacobian per q step, then rank-one updates, the last matrix passed on to the next q;
+    "exact": the variational Jacobian at every iterate, the method before issue 11's speed work);
+    ``jac_tol``: the integration tolerance of the Broyden mode's Jacobians (the residual stays at
+    :data:`~relorb.cluster.shooting.INTEGRATOR_TOL`).
+
+    ``adaptive``: only the first and last entries of ``q_schedule`` are used (the first guess is still
+    retried at the next two scheduled q); from the first converged q the step in log10 q starts at
+    1/2 decade, doubles after a step that converged with at most 2 exact Jacobians, is halved after a
+    failure (down to ``min_ratio``) and is capped at ``max_decades``; the starting point of each step is
+    the secant predictor in log q from the last two solutions, or the last solution if its residual is
+    smaller at the new q (one residual-only evaluation each)."""
     t0 = _time.perf_counter()
     sched = list(q_schedule) if q_schedule is not None else default_schedule()
     steps = []
@@ -122,7 +140,16 @@ def solve_continuation(
         for _attempt in range(3):
             for gp in guess_peaks:
                 zg = linearised_guess(problem, q, guess_peak=gp)
-                res = newton_solve(problem, zg, q, tol=tol, max_iter=max_iter, levenberg_marquardt=False)
+                res = newton_solve(
+                    problem,
+                    zg,
+                    q,
+                    tol=tol,
+                    max_iter=max_iter,
+                    levenberg_marquardt=False,
+                    jacobian=jacobian,
+                    jac_tol=jac_tol,
+                )
                 total_it += res.iterations
                 if verbose:
                     progress(
@@ -138,7 +165,7 @@ def solve_continuation(
             sched = sched[1:]
             q = sched[0]
     else:
-        res = newton_solve(problem, z0, q, tol=tol, max_iter=max_iter)
+        res = newton_solve(problem, z0, q, tol=tol, max_iter=max_iter, jacobian=jacobian, jac_tol=jac_tol)
         total_it += res.iterations
     steps.append(ContinuationStep(q, res.iterations, res.residual, res.converged))
     if not res.converged:
@@ -157,11 +184,25 @@ def solve_continuation(
 
     z = res.z
     best = accept(q, z, res.residual)
-    targets = sched[1:]
+    J = res.jacobian
+    prev = None  # the solution before (q, z), for the secant predictor
+    q_end = sched[-1]
+    h = 0.5  # adaptive step in log10 q
+    targets = sched[1:] if not adaptive else ([min(q_end, q * 10**h)] if q < q_end * (1 - 1e-12) else [])
     i = 0
     while i < len(targets):
         q_next = targets[i]
-        r = newton_solve(problem, z, q_next, tol=tol, max_iter=max_iter)
+        z_start = z
+        if adaptive and prev is not None:
+            z_start = _predict(problem, prev, (q, z), q_next)
+        r = newton_solve(
+            problem, z_start, q_next, tol=tol, max_iter=max_iter, jacobian=jacobian, jac_tol=jac_tol, jac0=J
+        )
+        if not r.converged and J is not None:  # the carried Jacobian misled: once more without it
+            total_it += r.iterations
+            r = newton_solve(
+                problem, z_start, q_next, tol=tol, max_iter=max_iter, jacobian=jacobian, jac_tol=jac_tol
+            )
         total_it += r.iterations
         steps.append(ContinuationStep(q_next, r.iterations, r.residual, r.converged))
         if verbose:
@@ -170,18 +211,28 @@ def solve_continuation(
                 f"{r.iterations} it, |F| = {r.residual:.2e}"
             )
         if r.converged:
-            z, q = r.z, q_next
+            prev = (q, z)
+            z, q, J = r.z, q_next, r.jacobian
             best = accept(q, z, r.residual)
             i += 1
+            if adaptive and q < q_end * (1 - 1e-12):
+                if r.jacobians <= 2:
+                    h = min(2.0 * h, max_decades)
+                del targets[i:]
+                targets.append(min(q_end, q * 10**h))
         else:
+            J = None
+            if adaptive:
+                h = 0.5 * math.log10(q_next / q)
             q_mid = math.sqrt(q * q_next)
             if q_next / q < min_ratio:
                 # the branch folds (seen at q ~ 2 when thrust is ample: the low-q branch has
                 # costates ~ 0 and steering that cancels the surplus thrust). Restart from a fresh
                 # linearised guess at the next scheduled q.
                 restarted = False
-                if restart and i + 1 < len(targets):
-                    q_new = targets[i + 1]
+                more = q_next < q_end * (1 - 1e-12) if adaptive else i + 1 < len(targets)
+                if restart and more:
+                    q_new = min(q_end, q_next * 10**0.5) if adaptive else targets[i + 1]
                     for gp in guess_peaks:
                         rr = newton_solve(
                             problem,
@@ -189,6 +240,8 @@ def solve_continuation(
                             q_new,
                             tol=tol,
                             max_iter=max_iter,
+                            jacobian=jacobian,
+                            jac_tol=jac_tol,
                         )
                         total_it += rr.iterations
                         if rr.converged:
@@ -200,11 +253,14 @@ def solve_continuation(
                             f"{'converged' if rr.converged else 'FAILED'}, |F| = {rr.residual:.2e}"
                         )
                     if rr.converged:
-                        z, q = rr.z, q_new
+                        z, q, J, prev = rr.z, q_new, rr.jacobian, None
                         best = accept(q, z, rr.residual, "converged (restarted)")
                         del targets[: i + 2]
                         i = 0
                         restarted = True
+                        if adaptive and q < q_end * (1 - 1e-12):
+                            h = 0.5
+                            targets = [min(q_end, q * 10**h)]
                 if not restarted:
                     best = replace(
                         best, steps=tuple(steps), iterations=total_it, solve_s=_time.perf_counter() - t0
@@ -219,10 +275,40 @@ def solve_continuation(
     return replace(best, steps=tuple(steps), iterations=total_it, solve_s=_time.perf_counter() - t0)
 
 
-def resolve(solution: TPBVPSolution, problem: ClusterProblem, tol=1e-10, max_iter=30):
-    """Warm re-solve of a (perturbed) problem at the solution's q from its costates."""
+def _predict(problem, prev, cur, q_next):
+    """Secant predictor in log q from two solutions ``prev`` = (q0, z0), ``cur`` = (q1, z1) to ``q_next``;
+    the predictor is kept only if its residual-only max-norm at ``q_next`` is below that of z1."""
+    (q0, z0), (q1, z1) = prev, cur
+    zp = z1 + (z1 - z0) * math.log(q_next / q1) / math.log(q1 / q0)
+    best, best_r = z1, math.inf
+    for zc in (z1, zp):
+        try:
+            F, _ = shooting_residual(problem, zc, q_next, with_jac=False)
+        except ConvergenceError:
+            continue
+        r = float(np.max(np.abs(F)))
+        if r < best_r:
+            best, best_r = zc, r
+    return best
+
+
+def resolve(
+    solution: TPBVPSolution,
+    problem: ClusterProblem,
+    tol=1e-10,
+    max_iter=30,
+    jacobian="broyden",
+    jac_tol=JACOBIAN_TOL,
+):
+    """Warm re-solve of a (perturbed) problem at the solution's q from its costates (``jacobian``: the
+    Newton mode of :func:`~relorb.cluster.newton.newton_solve`; "broyden" needs more, cheaper steps, so
+    its ``max_iter`` is raised to at least 40)."""
     t0 = _time.perf_counter()
-    r = newton_solve(problem, solution.z, solution.q, tol=tol, max_iter=max_iter)
+    if jacobian == "broyden":
+        max_iter = max(max_iter, 40)
+    r = newton_solve(
+        problem, solution.z, solution.q, tol=tol, max_iter=max_iter, jacobian=jacobian, jac_tol=jac_tol
+    )
     sol = TPBVPSolution(
         problem,
         solution.q,

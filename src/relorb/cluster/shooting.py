@@ -198,10 +198,11 @@ def eval_residual(problem, Yf, Lf, nu, transversality=True):
 # ---------------------------------------------------------------------------------------------
 
 
-def propagate_modules(problem: ClusterProblem, lam0_nd, q, with_stm=True):
+def propagate_modules(problem: ClusterProblem, lam0_nd, q, with_stm=True, tol=INTEGRATOR_TOL):
     """Integrate every module from t_i to t_f (canonical units). Returns (Yf, Lf, STM) with STM of
-    shape (N, 14, 7) = d[y, lambda](t_f) / d lambda(t_i) (batch variational integrator), or None
-    without ``with_stm`` (plain integrator, one module after the other)."""
+    shape (N, 14, 7) = d[y, lambda](t_f) / d lambda(t_i) (batch variational integrator of tolerance
+    ``tol``), or None without ``with_stm`` (plain integrator of tolerance INTEGRATOR_TOL, one module
+    after the other)."""
     sc = problem.scaling
     pars = module_params_canonical(problem, q)
     y0 = sc.state_to_nd(problem.initial_states)
@@ -211,7 +212,7 @@ def propagate_modules(problem: ClusterProblem, lam0_nd, q, with_stm=True):
     Lf = np.empty((n, 7))
     if with_stm:
         stm = np.empty((n, 14, 7))
-        tb, init_b = module_integrator_batch()
+        tb, init_b = module_integrator_batch(tol=tol)
         nb = init_b.shape[1]
         for k0 in range(0, n, nb):
             ks = list(range(k0, min(n, k0 + nb)))
@@ -250,13 +251,29 @@ def propagate_modules(problem: ClusterProblem, lam0_nd, q, with_stm=True):
     return Yf, Lf, None
 
 
-def shooting_residual(problem, z, q, with_jac=True):
+#: Tolerance of the variational integration when only the Jacobian is taken from it
+#: (``shooting_residual(..., jac_tol=...)``): at q = 1e6 the STM of tolerance 1e-8 is ~3x cheaper than
+#: at 1e-14 and differs from it by ~1e-8 relative (measured on Table 2), which changes a Newton step by
+#: far less than the step's own error, while the residual keeps the accuracy of INTEGRATOR_TOL.
+JACOBIAN_TOL = 1e-8
+
+
+def shooting_residual(problem, z, q, with_jac=True, jac_tol=None):
     """Residual F(z) and (optionally) Jacobian dF/dz of the shooting problem; ``z`` = [lambda0 (7N),
-    nu_elem] in canonical units."""
+    nu_elem] in canonical units.
+
+    With ``jac_tol`` the residual comes from the plain integrator (INTEGRATOR_TOL) and the Jacobian from
+    the variational integrator of tolerance ``jac_tol`` (cheaper; the Jacobian of a quasi-Newton step
+    need not be exact, the residual must be); without it both come from one variational integration at
+    INTEGRATOR_TOL."""
     n = problem.n_modules
     lam0 = z[: 7 * n].reshape(n, 7)
     nu = z[7 * n :]
-    Yf, Lf, stm = propagate_modules(problem, lam0, q, with_stm=with_jac)
+    if with_jac and jac_tol is not None:
+        Yf, Lf, _ = propagate_modules(problem, lam0, q, with_stm=False)
+        _, _, stm = propagate_modules(problem, lam0, q, with_stm=True, tol=jac_tol)
+    else:
+        Yf, Lf, stm = propagate_modules(problem, lam0, q, with_stm=with_jac)
     F, dF = eval_residual(problem, Yf, Lf, nu)
     if not with_jac:
         return F, None
