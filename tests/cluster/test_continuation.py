@@ -76,3 +76,60 @@ def test_other_thruster_modes_converge(problem, mode):
     prop_ref = tr_ref.states[0, 0, 6] - tr_ref.states[0, -1, 6]
     if mode == "I":
         assert 1.2 < prop[0] / prop_ref < 1.5
+
+
+def _flown_mass(problem, sol):
+    from relorb.cluster.shooting import propagate_modules
+
+    n = problem.n_modules
+    Yf, _, _ = propagate_modules(problem, sol.z[: 7 * n].reshape(n, 7), sol.q, with_stm=False)
+    return problem.scaling.state_to_si(Yf)[:, 6]
+
+
+def test_adaptive_continuation_reaches_the_fixed_schedule_solution(low_q, problem):
+    """Adaptive steps in log q (secant predictor, Broyden) against the fixed 2-per-decade schedule with
+    exact Newton, to q = 100 on Table 2: the same final q, fewer steps, and the same solution to the
+    solver tolerance (the root distance allowed by |F| <= 1e-10, and the final masses to 1e-9 kg)."""
+    from relorb.cluster.shooting import shooting_residual
+
+    sched = [1.0, 10**0.5, 10.0, 10**1.5, 100.0]
+    fixed = solve_continuation(problem, sched, tol=TOL, verbose=False, jacobian="exact")
+    ad = solve_continuation(problem, sched, tol=TOL, verbose=False, adaptive=True)
+    assert fixed.converged and ad.converged and ad.boundary_residual <= TOL
+    assert ad.q == pytest.approx(100.0)
+    assert len(ad.steps) < len(fixed.steps)
+    assert all(a.q < b.q for a, b in zip(ad.steps, ad.steps[1:]) if a.converged and b.converged)
+    _, J = shooting_residual(problem, fixed.z, 100.0)
+    bound = np.linalg.norm(np.linalg.inv(J), ord=np.inf) * 2 * TOL
+    assert np.max(np.abs(ad.z - fixed.z)) <= bound
+    assert np.max(np.abs(_flown_mass(problem, ad) - _flown_mass(problem, fixed))) <= 1e-9
+    # the Broyden continuation of the shared fixture (fixed schedule) is the same solution too
+    assert np.max(np.abs(low_q.z - fixed.z)) <= bound
+
+
+def test_adaptive_continuation_failure_is_reported(problem):
+    z0 = linearised_guess(problem, 1.0)
+    with pytest.raises(ConvergenceError):
+        solve_continuation(problem, [1.0, 10.0], z0=z0 * 0.0 + 1e3, max_iter=2, verbose=False, adaptive=True)
+
+
+@pytest.mark.slow
+def test_adaptive_continuation_reaches_the_eps0_optimum_on_table2(problem):
+    """To q = 1e6 and through the on-off polish: the adaptive Broyden continuation and the previous method
+    (exact Newton, 2 steps per decade) give the same flown propellant, the eps = 0 optimum of Table 2
+    (57.8852 g per module, docs/cluster.md), to 1e-9 kg, and the flown law meets issue 11's targets."""
+    from relorb.cluster.onoff import polish_onoff
+
+    n = problem.n_modules
+    sched = default_schedule(1.0, 1e6, 2)
+    out = []
+    for kw in ({"jacobian": "exact"}, {"adaptive": True}):
+        sol = solve_continuation(problem, sched, tol=TOL, verbose=False, **kw)
+        assert sol.converged and sol.q == pytest.approx(1e6)
+        pol = polish_onoff(problem, sol.z[: 7 * n].reshape(n, 7), q=sol.q, singular=(1,))
+        assert pol.success
+        out.append((sol, problem.initial_states[:, 6] - pol.final_states[:, 6]))
+    (fixed, prop_f), (ad, prop_a) = out
+    assert len(ad.steps) < len(fixed.steps)
+    assert np.max(np.abs(prop_a - prop_f)) <= 1e-9
+    assert np.mean(prop_a) == pytest.approx(0.0578852, abs=2e-7)

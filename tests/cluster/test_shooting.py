@@ -97,3 +97,14 @@ def test_heyoka_integration_matches_scipy(low_q, problem):
     )
     np.testing.assert_allclose(r.y[:7, -1], Yf[k], rtol=0, atol=1e-9)
     np.testing.assert_allclose(r.y[7:, -1], Lf[k], rtol=1e-7, atol=1e-8)
+
+
+def test_loose_jacobian_keeps_the_accurate_residual(low_q, problem):
+    """``jac_tol``: the residual is the plain integration's at INTEGRATOR_TOL (bit for bit) and the
+    Jacobian from the variational equations at 1e-8 agrees with the 1e-14 one to ~1e-6 relative."""
+    F0, J0 = shooting_residual(problem, low_q.z, low_q.q)
+    Fp, _ = shooting_residual(problem, low_q.z, low_q.q, with_jac=False)
+    F1, J1 = shooting_residual(problem, low_q.z, low_q.q, jac_tol=1e-8)
+    assert np.array_equal(F1, Fp)
+    assert np.max(np.abs(F1 - F0)) < 1e-11
+    assert np.max(np.abs(J1 - J0)) <= 1e-6 * np.max(np.abs(J0))
