@@ -104,7 +104,7 @@ def solve_continuation(
     on_step=None,
     restart=True,
     jacobian="broyden",
-    adaptive=False,
+    adaptive=True,
     max_decades=2.0,
     jac_tol=JACOBIAN_TOL,
 ):
