@@ -108,3 +108,18 @@ def test_loose_jacobian_keeps_the_accurate_residual(low_q, problem):
     assert np.array_equal(F1, Fp)
     assert np.max(np.abs(F1 - F0)) < 1e-11
     assert np.max(np.abs(J1 - J0)) <= 1e-6 * np.max(np.abs(J0))
+
+
+@pytest.mark.parametrize("with_stm", [False, True])
+def test_step_budget_stops_an_integration_and_reports_it(low_q, problem, monkeypatch, with_stm):
+    """An integration that needs more than MAX_STEPS Taylor steps is stopped and reported (a line search
+    then rejects the point) instead of running on: Table 2 at q = 100 needs more than 10 steps."""
+    import relorb.cluster.shooting as sh
+    from relorb.errors import ConvergenceError
+
+    n = problem.n_modules
+    lam0 = low_q.z[: 7 * n].reshape(n, 7)
+    sh.propagate_modules(problem, lam0, low_q.q, with_stm=with_stm)  # within the default budget
+    monkeypatch.setattr(sh, "MAX_STEPS", 10)
+    with pytest.raises(ConvergenceError, match="step budget 10"):
+        sh.propagate_modules(problem, lam0, low_q.q, with_stm=with_stm)

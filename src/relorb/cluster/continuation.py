@@ -8,6 +8,10 @@ from the previous q, and the solution record :class:`TPBVPSolution`.
   thrust the low-q branch has costates ~ 0 and steering that cancels the surplus thrust; seen at
   q ~ 2 for Section VI.B), the continuation restarts from a fresh linearised guess at the next
   scheduled q.
+* **Speed**: Broyden quasi-Newton by default (:func:`~relorb.cluster.newton.newton_solve`), the last
+  matrix carried to the next q, and an adaptive step in log q with a secant predictor
+  (``adaptive=True``): 7-8 q steps instead of 13 to q = 1e6, ~5x less CPU than exact Newton on the
+  fixed schedule for the same solution (benchmarks/bench_cluster.py).
 * **Convergence**: max-norm of the canonical residual <= ``tol`` (default 1e-10: about 0.7 mm
   in position, 1e-6 m/s in velocity, 6e-10 kg in mass); otherwise :class:`ConvergenceError`.
 """

@@ -1,5 +1,8 @@
 """Damped Newton (Armijo backtracking) on the shooting residual of :mod:`.shooting`, with a
-Levenberg-Marquardt fallback (scipy, same variational Jacobian) when the line search fails.
+Levenberg-Marquardt fallback (scipy, same variational Jacobian) when the line search fails, and its
+quasi-Newton variant (``jacobian="broyden"``: Broyden's rank-one updates between variational Jacobians,
+residual-only integrations for the steps; measured 3-5x less CPU per solve at q = 1e6, see
+docs/cluster.md "Speed").
 
 Convergence: max-norm of the canonical residual <= ``tol`` (default 1e-10: about 0.7 mm in
 position, 1e-6 m/s in velocity, 6e-10 kg in mass).
@@ -49,6 +52,7 @@ class NewtonResult:
             "message": self.message,
             "residual": float(self.residual),
             "iterations": int(self.iterations),
+            "jacobians": int(self.jacobians),
             "history": [float(h) for h in self.history],
         }
 

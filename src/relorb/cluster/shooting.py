@@ -198,6 +198,26 @@ def eval_residual(problem, Yf, Lf, nu, transversality=True):
 # ---------------------------------------------------------------------------------------------
 
 
+#: Step budget of one module's integration t_i -> t_f: the converged Table 2 solutions take 35-280 Taylor
+#: steps (q = 1 .. 1e6, measured); a trial point of a line search with wild costates can make the smoothed
+#: switching oscillate and the steps tiny (once measured: one evaluation of minutes). Beyond the budget the
+#: integration stops and the point is rejected (ConvergenceError), as a failed integration is.
+MAX_STEPS = 20000
+
+
+class _StepBudget:
+    """heyoka step callback: stop the integration after ``MAX_STEPS`` steps."""
+
+    __slots__ = ("n",)
+
+    def __init__(self):
+        self.n = 0
+
+    def __call__(self, _ta):
+        self.n += 1
+        return self.n < MAX_STEPS
+
+
 def propagate_modules(problem: ClusterProblem, lam0_nd, q, with_stm=True, tol=INTEGRATOR_TOL):
     """Integrate every module from t_i to t_f (canonical units). Returns (Yf, Lf, STM) with STM of
     shape (N, 14, 7) = d[y, lambda](t_f) / d lambda(t_i) (batch variational integrator of tolerance
@@ -224,11 +244,13 @@ def propagate_modules(problem: ClusterProblem, lam0_nd, q, with_stm=True, tol=IN
             tb.set_time(np.zeros(nb))
             tb.state[:] = st
             tb.pars[:] = pars[:, None]
-            tb.propagate_until(np.full(nb, tf))
+            tb.propagate_until(np.full(nb, tf), callback=_StepBudget())
             for lane, k in enumerate(ks):
                 oc = tb.propagate_res[lane][0]
                 if not np.all(np.isfinite(tb.state[:, lane])) or str(oc) != "taylor_outcome.time_limit":
-                    raise ConvergenceError(f"integration of module {k + 1} failed ({oc})")
+                    raise ConvergenceError(
+                        f"integration of module {k + 1} failed ({oc}; step budget {MAX_STEPS})"
+                    )
                 Yf[k] = tb.state[:7, lane]
                 Lf[k] = tb.state[7:14, lane]
                 stm[k] = tb.state[14:, lane].reshape(14, 7)
@@ -241,10 +263,11 @@ def propagate_modules(problem: ClusterProblem, lam0_nd, q, with_stm=True, tol=IN
         ta.state[:] = st
         ta.time = 0.0
         ta.pars[:] = pars
-        oc = ta.propagate_until(tf)[0]
+        oc = ta.propagate_until(tf, callback=_StepBudget())[0]
         if str(oc) != "taylor_outcome.time_limit" or not np.all(np.isfinite(ta.state)):
             raise ConvergenceError(
-                f"integration of module {k + 1} failed ({oc}) at t = {ta.time * sc.time:.1f} s"
+                f"integration of module {k + 1} failed ({oc}; step budget {MAX_STEPS}) at "
+                f"t = {ta.time * sc.time:.1f} s"
             )
         Yf[k] = ta.state[:7]
         Lf[k] = ta.state[7:14]
