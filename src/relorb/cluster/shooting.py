@@ -80,7 +80,7 @@ def module_integrator(variational=True, tol=INTEGRATOR_TOL):
             ta = hy.taylor_adaptive(sys, init, **kw)
         _CACHE[key] = (ta, ta.state.copy())
         progress(
-            f"cluster: compiled module integrator (variational={variational}) "
+            f"cluster: compiled module integrator (variational={variational}, tol {tol:g}) "
             f"in {_time.perf_counter() - t0:.1f} s"
         )
     return _CACHE[key]
@@ -100,12 +100,13 @@ def module_integrator_batch(batch=BATCH, tol=INTEGRATOR_TOL):
         t0 = _time.perf_counter()
         sys, ys, ls = _module_sys()
         vsys = hy.var_ode_sys(sys, list(ls), order=1)
-        ta1, init1 = module_integrator(variational=True, tol=tol)
+        _, init1 = module_integrator(variational=True)  # the state layout (the same at any tol)
         st0 = np.repeat(init1[:, None], batch, axis=1)
         tb = hy.taylor_adaptive_batch(vsys, st0, compact_mode=True, tol=tol, pars=np.zeros((N_PAR, batch)))
         _CACHE[key] = (tb, st0.copy())
         progress(
-            f"cluster: compiled batch module integrator ({batch} lanes) in {_time.perf_counter() - t0:.1f} s"
+            f"cluster: compiled batch module integrator ({batch} lanes, tol {tol:g}) in "
+            f"{_time.perf_counter() - t0:.1f} s"
         )
     return _CACHE[key]
 
