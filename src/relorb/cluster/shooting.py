@@ -16,6 +16,10 @@ boundary residual and its Jacobian.
   batch mode (SIMD lanes, ~2.5x faster than in turn). Jacobians from the variational equations
   are exact to integration accuracy; finite differences stalled at q = 1e3 (issue 5), and
   ``scipy.integrate.solve_bvp`` recovered the costates only to ~3e-4, so it is not used here.
+* **Cost** (Table 2, q = 1e6, measured): a residual with its variational Jacobian 0.32 CPU s, the
+  residual alone 0.019 s; the quasi-Newton of :mod:`.newton` therefore takes its Jacobians from the
+  variational equations at JACOBIAN_TOL (1e-8, ~3x cheaper) and every residual from the plain 14-state
+  integration at INTEGRATOR_TOL (``shooting_residual(..., jac_tol=...)``).
 
 heyoka is imported inside the builders: compiling is what costs, and ``import relorb.cluster``
 stays cheap.
