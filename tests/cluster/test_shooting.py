@@ -97,3 +97,29 @@ def test_heyoka_integration_matches_scipy(low_q, problem):
     )
     np.testing.assert_allclose(r.y[:7, -1], Yf[k], rtol=0, atol=1e-9)
     np.testing.assert_allclose(r.y[7:, -1], Lf[k], rtol=1e-7, atol=1e-8)
+
+
+def test_loose_jacobian_keeps_the_accurate_residual(low_q, problem):
+    """``jac_tol``: the residual is the plain integration's at INTEGRATOR_TOL (bit for bit) and the
+    Jacobian from the variational equations at 1e-8 agrees with the 1e-14 one to ~1e-6 relative."""
+    F0, J0 = shooting_residual(problem, low_q.z, low_q.q)
+    Fp, _ = shooting_residual(problem, low_q.z, low_q.q, with_jac=False)
+    F1, J1 = shooting_residual(problem, low_q.z, low_q.q, jac_tol=1e-8)
+    assert np.array_equal(F1, Fp)
+    assert np.max(np.abs(F1 - F0)) < 1e-11
+    assert np.max(np.abs(J1 - J0)) <= 1e-6 * np.max(np.abs(J0))
+
+
+@pytest.mark.parametrize("with_stm", [False, True])
+def test_step_budget_stops_an_integration_and_reports_it(low_q, problem, monkeypatch, with_stm):
+    """An integration that needs more than MAX_STEPS Taylor steps is stopped and reported (a line search
+    then rejects the point) instead of running on: Table 2 at q = 100 needs more than 10 steps."""
+    import relorb.cluster.shooting as sh
+    from relorb.errors import ConvergenceError
+
+    n = problem.n_modules
+    lam0 = low_q.z[: 7 * n].reshape(n, 7)
+    sh.propagate_modules(problem, lam0, low_q.q, with_stm=with_stm)  # within the default budget
+    monkeypatch.setattr(sh, "MAX_STEPS", 10)
+    with pytest.raises(ConvergenceError, match="step budget 10"):
+        sh.propagate_modules(problem, lam0, low_q.q, with_stm=with_stm)

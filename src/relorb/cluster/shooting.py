@@ -16,6 +16,10 @@ boundary residual and its Jacobian.
   batch mode (SIMD lanes, ~2.5x faster than in turn). Jacobians from the variational equations
   are exact to integration accuracy; finite differences stalled at q = 1e3 (issue 5), and
   ``scipy.integrate.solve_bvp`` recovered the costates only to ~3e-4, so it is not used here.
+* **Cost** (Table 2, q = 1e6, measured): a residual with its variational Jacobian 0.32 CPU s, the
+  residual alone 0.019 s; the quasi-Newton of :mod:`.newton` therefore takes its Jacobians from the
+  variational equations at JACOBIAN_TOL (1e-8, ~3x cheaper) and every residual from the plain 14-state
+  integration at INTEGRATOR_TOL (``shooting_residual(..., jac_tol=...)``).
 
 heyoka is imported inside the builders: compiling is what costs, and ``import relorb.cluster``
 stays cheap.
@@ -80,7 +84,7 @@ def module_integrator(variational=True, tol=INTEGRATOR_TOL):
             ta = hy.taylor_adaptive(sys, init, **kw)
         _CACHE[key] = (ta, ta.state.copy())
         progress(
-            f"cluster: compiled module integrator (variational={variational}) "
+            f"cluster: compiled module integrator (variational={variational}, tol {tol:g}) "
             f"in {_time.perf_counter() - t0:.1f} s"
         )
     return _CACHE[key]
@@ -100,12 +104,13 @@ def module_integrator_batch(batch=BATCH, tol=INTEGRATOR_TOL):
         t0 = _time.perf_counter()
         sys, ys, ls = _module_sys()
         vsys = hy.var_ode_sys(sys, list(ls), order=1)
-        ta1, init1 = module_integrator(variational=True, tol=tol)
+        _, init1 = module_integrator(variational=True)  # the state layout (the same at any tol)
         st0 = np.repeat(init1[:, None], batch, axis=1)
         tb = hy.taylor_adaptive_batch(vsys, st0, compact_mode=True, tol=tol, pars=np.zeros((N_PAR, batch)))
         _CACHE[key] = (tb, st0.copy())
         progress(
-            f"cluster: compiled batch module integrator ({batch} lanes) in {_time.perf_counter() - t0:.1f} s"
+            f"cluster: compiled batch module integrator ({batch} lanes, tol {tol:g}) in "
+            f"{_time.perf_counter() - t0:.1f} s"
         )
     return _CACHE[key]
 
@@ -198,10 +203,31 @@ def eval_residual(problem, Yf, Lf, nu, transversality=True):
 # ---------------------------------------------------------------------------------------------
 
 
-def propagate_modules(problem: ClusterProblem, lam0_nd, q, with_stm=True):
+#: Step budget of one module's integration t_i -> t_f: the converged Table 2 solutions take 35-280 Taylor
+#: steps (q = 1 .. 1e6, measured); a trial point of a line search with wild costates can make the smoothed
+#: switching oscillate and the steps tiny (once measured: one evaluation of minutes). Beyond the budget the
+#: integration stops and the point is rejected (ConvergenceError), as a failed integration is.
+MAX_STEPS = 20000
+
+
+class _StepBudget:
+    """heyoka step callback: stop the integration after ``MAX_STEPS`` steps."""
+
+    __slots__ = ("n",)
+
+    def __init__(self):
+        self.n = 0
+
+    def __call__(self, _ta):
+        self.n += 1
+        return self.n < MAX_STEPS
+
+
+def propagate_modules(problem: ClusterProblem, lam0_nd, q, with_stm=True, tol=INTEGRATOR_TOL):
     """Integrate every module from t_i to t_f (canonical units). Returns (Yf, Lf, STM) with STM of
-    shape (N, 14, 7) = d[y, lambda](t_f) / d lambda(t_i) (batch variational integrator), or None
-    without ``with_stm`` (plain integrator, one module after the other)."""
+    shape (N, 14, 7) = d[y, lambda](t_f) / d lambda(t_i) (batch variational integrator of tolerance
+    ``tol``), or None without ``with_stm`` (plain integrator of tolerance INTEGRATOR_TOL, one module
+    after the other)."""
     sc = problem.scaling
     pars = module_params_canonical(problem, q)
     y0 = sc.state_to_nd(problem.initial_states)
@@ -211,7 +237,7 @@ def propagate_modules(problem: ClusterProblem, lam0_nd, q, with_stm=True):
     Lf = np.empty((n, 7))
     if with_stm:
         stm = np.empty((n, 14, 7))
-        tb, init_b = module_integrator_batch()
+        tb, init_b = module_integrator_batch(tol=tol)
         nb = init_b.shape[1]
         for k0 in range(0, n, nb):
             ks = list(range(k0, min(n, k0 + nb)))
@@ -223,11 +249,13 @@ def propagate_modules(problem: ClusterProblem, lam0_nd, q, with_stm=True):
             tb.set_time(np.zeros(nb))
             tb.state[:] = st
             tb.pars[:] = pars[:, None]
-            tb.propagate_until(np.full(nb, tf))
+            tb.propagate_until(np.full(nb, tf), callback=_StepBudget())
             for lane, k in enumerate(ks):
                 oc = tb.propagate_res[lane][0]
                 if not np.all(np.isfinite(tb.state[:, lane])) or str(oc) != "taylor_outcome.time_limit":
-                    raise ConvergenceError(f"integration of module {k + 1} failed ({oc})")
+                    raise ConvergenceError(
+                        f"integration of module {k + 1} failed ({oc}; step budget {MAX_STEPS})"
+                    )
                 Yf[k] = tb.state[:7, lane]
                 Lf[k] = tb.state[7:14, lane]
                 stm[k] = tb.state[14:, lane].reshape(14, 7)
@@ -240,23 +268,40 @@ def propagate_modules(problem: ClusterProblem, lam0_nd, q, with_stm=True):
         ta.state[:] = st
         ta.time = 0.0
         ta.pars[:] = pars
-        oc = ta.propagate_until(tf)[0]
+        oc = ta.propagate_until(tf, callback=_StepBudget())[0]
         if str(oc) != "taylor_outcome.time_limit" or not np.all(np.isfinite(ta.state)):
             raise ConvergenceError(
-                f"integration of module {k + 1} failed ({oc}) at t = {ta.time * sc.time:.1f} s"
+                f"integration of module {k + 1} failed ({oc}; step budget {MAX_STEPS}) at "
+                f"t = {ta.time * sc.time:.1f} s"
             )
         Yf[k] = ta.state[:7]
         Lf[k] = ta.state[7:14]
     return Yf, Lf, None
 
 
-def shooting_residual(problem, z, q, with_jac=True):
+#: Tolerance of the variational integration when only the Jacobian is taken from it
+#: (``shooting_residual(..., jac_tol=...)``): at q = 1e6 the STM of tolerance 1e-8 is ~3x cheaper than
+#: at 1e-14 and differs from it by ~1e-8 relative (measured on Table 2), which changes a Newton step by
+#: far less than the step's own error, while the residual keeps the accuracy of INTEGRATOR_TOL.
+JACOBIAN_TOL = 1e-8
+
+
+def shooting_residual(problem, z, q, with_jac=True, jac_tol=None):
     """Residual F(z) and (optionally) Jacobian dF/dz of the shooting problem; ``z`` = [lambda0 (7N),
-    nu_elem] in canonical units."""
+    nu_elem] in canonical units.
+
+    With ``jac_tol`` the residual comes from the plain integrator (INTEGRATOR_TOL) and the Jacobian from
+    the variational integrator of tolerance ``jac_tol`` (cheaper; the Jacobian of a quasi-Newton step
+    need not be exact, the residual must be); without it both come from one variational integration at
+    INTEGRATOR_TOL."""
     n = problem.n_modules
     lam0 = z[: 7 * n].reshape(n, 7)
     nu = z[7 * n :]
-    Yf, Lf, stm = propagate_modules(problem, lam0, q, with_stm=with_jac)
+    if with_jac and jac_tol is not None:
+        Yf, Lf, _ = propagate_modules(problem, lam0, q, with_stm=False)
+        _, _, stm = propagate_modules(problem, lam0, q, with_stm=True, tol=jac_tol)
+    else:
+        Yf, Lf, stm = propagate_modules(problem, lam0, q, with_stm=with_jac)
     F, dF = eval_residual(problem, Yf, Lf, nu)
     if not with_jac:
         return F, None
