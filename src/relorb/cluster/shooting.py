@@ -225,9 +225,10 @@ class _StepBudget:
 
 def propagate_modules(problem: ClusterProblem, lam0_nd, q, with_stm=True, tol=INTEGRATOR_TOL):
     """Integrate every module from t_i to t_f (canonical units). Returns (Yf, Lf, STM) with STM of
-    shape (N, 14, 7) = d[y, lambda](t_f) / d lambda(t_i) (batch variational integrator of tolerance
-    ``tol``), or None without ``with_stm`` (plain integrator of tolerance INTEGRATOR_TOL, one module
-    after the other)."""
+    shape (N, 14, 7) = d[y, lambda](t_f) / d lambda(t_i) (batch variational integrator), or None
+    without ``with_stm`` (plain integrator, one module after the other); both of Taylor tolerance
+    ``tol`` (each tolerance is compiled once per process). Raises ConvergenceError when a module's
+    integration fails or exceeds the step budget."""
     sc = problem.scaling
     pars = module_params_canonical(problem, q)
     y0 = sc.state_to_nd(problem.initial_states)
@@ -260,7 +261,7 @@ def propagate_modules(problem: ClusterProblem, lam0_nd, q, with_stm=True, tol=IN
                 Lf[k] = tb.state[7:14, lane]
                 stm[k] = tb.state[14:, lane].reshape(14, 7)
         return Yf, Lf, stm
-    ta, init = module_integrator(variational=False)
+    ta, init = module_integrator(variational=False, tol=tol)
     for k in range(n):
         st = init.copy()
         st[:7] = y0[k]
