@@ -40,7 +40,7 @@ import numpy as np
 from ..constants import MU_EARTH, R_EARTH
 from ..errors import InvalidInputError, InvalidOrbitError, ScenarioError
 from ..orbit.elements import check_elements, mean_motion
-from ..orbit.kepler import mean_from_true, true_from_mean
+from ..orbit.kepler import mean_from_true, true_from_mean_kernel
 from ..orbit.secular import secular_rates_j2, secular_rates_j2_kernel
 from ..relative import mean_argument_of_latitude_rate, roe_jacobian_wrt_kind, stm, tau_from_delta_u
 from ..relative.control import control_input_matrix_kernel, gamma_elements_kernel
@@ -128,7 +128,7 @@ def _effect_factors(c, t, window_s, gamma_model, stm_model, rates):
     # a, e, i have zero rates in both chief flows (ck[:, :3] equals c[:3] bit for bit): the kernels
     # take them as scalars, argp and M per burn
     a, e, i, w, M = c[0], c[1], c[2], ck[:, 4], ck[:, 5]
-    angle = w + M if gamma_model == "near-circular" else w + true_from_mean(M, e)
+    angle = w + M if gamma_model == "near-circular" else w + true_from_mean_kernel(M, e)
     return stm_elements_kernel(a, e, i, w, window_s - t, stm_model), gamma_elements_kernel(
         a, e, i, w, angle, gamma_model
     )

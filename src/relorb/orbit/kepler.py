@@ -125,3 +125,35 @@ def mean_argument_of_latitude(argp, M):
 def true_argument_of_latitude(argp, M, e):
     """True argument of latitude theta = omega + nu (rad), as in [CD18] Eq. 13."""
     return np.asarray(argp) + true_from_mean(M, e)
+
+
+def true_from_mean_kernel(M, e, tol=1e-15, max_iter=50):
+    """:func:`true_from_mean` for ONE eccentricity ``e`` (a float in [0, 1), validated by the caller) and an
+    array of mean anomalies ``M`` (rad, finite): the same Newton iteration of Kepler's equation
+    M = E - e sin E and the same convergence check (:class:`ConvergenceError`), without the per-call
+    input checks (the hot loops of ``impulsive.optimal`` call it with a few epochs at a time).
+
+    Kernel: inputs not checked (the caller validates them)."""
+    e = float(e)
+    M = np.asarray(M, dtype=float)
+    Mw = np.mod(M + np.pi, _TWO_PI) - np.pi
+    if e < 0.8:
+        E = Mw + e * np.sin(Mw)
+    else:
+        E = np.where(Mw == 0, 0.0, np.pi * np.sign(Mw) + (Mw == 0))
+    for _ in range(max_iter):
+        dE = (E - e * np.sin(E) - Mw) / (1.0 - e * np.cos(E))
+        E = E - dE
+        if not float(np.max(np.abs(dE), initial=0.0)) >= tol:
+            break
+    resid = np.abs(E - e * np.sin(E) - Mw)
+    bound = tol + 8.0 * np.finfo(float).eps * (1.0 + np.abs(Mw))
+    if not np.all(resid <= bound):
+        raise ConvergenceError(
+            f"Kepler's equation not solved in {max_iter} Newton iterations: residual "
+            f"|E - e sin E - M| = {float(np.max(resid)):.3e} rad; raise max_iter"
+        )
+    E = E + (M - Mw)  # as eccentric_from_mean, then true_from_eccentric (same operations, same bits)
+    Ew = np.mod(E + np.pi, _TWO_PI) - np.pi
+    beta = np.sqrt((1.0 + e) / (1.0 - e))
+    return 2.0 * np.arctan(beta * np.tan(0.5 * Ew)) + (E - Ew)

@@ -30,7 +30,7 @@ from ...constants import MU_EARTH
 from ...errors import InvalidInputError
 from ...orbit.elements import check_elements, state_cartesian_to_elements, state_elements_to_cartesian
 from ...orbit.frames import rtn_matrix
-from ...orbit.kepler import eccentric_from_true, mean_from_eccentric, true_from_mean
+from ...orbit.kepler import eccentric_from_true, mean_from_eccentric, true_from_mean_kernel
 from ...orbit.secular import propagate_mean_j2
 from ...relative import control_input_matrix, roe_from_elements, stm
 from ...relative.control import gamma_elements_kernel
@@ -131,7 +131,7 @@ class ImpulseResponse:
         if self.layer.angle == "mean":
             return c[:, 4] + c[:, 5]
         M = c[:, 5]
-        nu = true_from_mean(M, c[:, 1])
+        nu = true_from_mean_kernel(M, float(self.chief[1]))
         return c[:, 4] + nu
 
     def gamma(self, t_s):
@@ -177,7 +177,7 @@ class ImpulseResponse:
             )
 
         def alpha(t):
-            return true_from_mean(M0 + Mdot * np.asarray(t, dtype=float), e)
+            return true_from_mean_kernel(M0 + Mdot * np.asarray(t, dtype=float), e)
 
         def t_of(a):
             return (mean_from_eccentric(eccentric_from_true(np.asarray(a, dtype=float), e), e) - M0) / Mdot
