@@ -34,7 +34,7 @@ because the maximum is computed through the model, not read from Table 1.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -56,16 +56,18 @@ class TrueBound:
 
     | field       | meaning                                             | unit |
     |-------------|-----------------------------------------------------|------|
-    | bound_mps   | the best of the candidates' bounds (0 for a zero target) | m/s |
+    | bound_mps   | the best candidate's bound (0: zero target; NaN: ``needed`` out of reach) | m/s |
     | which       | name of the candidate that gave it                  | -    |
     | dual        | its multiplier, scaled so that max_t |p(t)| = 1     | m/s  |
     | candidates  | {name: bound_mps} of the candidates refined (no other could beat it) | m/s |
+    | peaks_s     | epochs of the grid's local maxima of every candidate's |p| above half its largest | s |
     """
 
     bound_mps: float
     which: str
     dual: np.ndarray
     candidates: dict
+    peaks_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def success(self) -> bool:
@@ -73,6 +75,8 @@ class TrueBound:
 
     @property
     def message(self) -> str:
+        if not self.success:
+            return f"no certified bound (no candidate reaches the bound asked for; best {self.which!r})"
         return f"true lower bound {self.bound_mps:.6g} m/s (weak duality, multiplier {self.which!r})"
 
     def to_json(self) -> dict:
@@ -84,13 +88,19 @@ class TrueBound:
         }
 
 
-def true_lower_bound(chief, droe, window_s, layer, rows, plan=None, primer_grid=None) -> TrueBound:
+def true_lower_bound(
+    chief, droe, window_s, layer, rows, plan=None, primer_grid=None, needed=None
+) -> TrueBound | None:
     """A true lower bound (m/s) on every plan reaching ``droe`` on ``rows`` within ``window_s`` through
     the control ``layer`` (see the module docstring). ``plan``: a :class:`~relorb.impulsive.plan.ManeuverPlan`
     whose burns suggest the ``primer-of-plan`` multiplier (optional). ``chief`` must be valid for the
     layer's ROE set (as every Reconfiguration's is). ``primer_grid``: an
     :class:`~relorb.impulsive.optimal.primer.PrimerGrid` of the same chief, window and layer to reuse
-    (built here otherwise)."""
+    (built here otherwise). ``needed`` (m/s): when no candidate can reach it (every candidate's bound
+    with the GRID maximum of |p|, an upper estimate of its true bound, is below ``needed``), the result
+    is returned at once, without the certified maximum, and is NOT a bound: ``bound_mps`` NaN,
+    ``success`` False, ``dual`` the most promising multiplier scaled to grid max |p| = 1 (e.g. ``auto``:
+    the closed form cannot be certified and the optimum is computed, warm-started from that primer)."""
     spec = check_layer(layer)
     c = check_chief(chief, spec.kind)
     window_s = float(window_s)
@@ -140,6 +150,21 @@ def true_lower_bound(chief, droe, window_s, layer, rows, plan=None, primer_grid=
     G = primer_grid.norms_of(L)  # (m, K) grid |p|
     gmax = G.max(axis=1)
     optimistic = np.where((values > 0) & (gmax > 0), values / np.where(gmax > 0, gmax, 1.0), 0.0)
+    # where each candidate's primer peaks (the epochs a plan burning along it would use: a warm start):
+    # strict local maxima on the grid above half the largest, at most two per orbit of the window
+    ismax = np.ones(G.shape, dtype=bool)
+    ismax[:, 1:] &= G[:, 1:] > G[:, :-1]
+    ismax[:, :-1] &= G[:, :-1] >= G[:, 1:]
+    ismax &= G >= 0.5 * gmax[:, None]
+    cap = 2 * int(np.ceil(window_s / primer_grid.response.period_s)) + 2
+    peaks = []
+    for k in range(G.shape[0]):
+        i = np.flatnonzero(ismax[k])
+        peaks.append(primer_grid.t_s[i[np.argsort(G[k, i])[::-1][:cap]]])
+    peaks = np.unique(np.concatenate(peaks))
+    if needed is not None and float(np.max(optimistic)) < needed:
+        j = int(np.argmax(optimistic))
+        return TrueBound(float("nan"), names[j], L[j] / gmax[j] if gmax[j] > 0 else L[j], {}, peaks)
     found, best_j, best, done = {}, None, 0.0, []
     for j in np.argsort(optimistic)[::-1]:  # the grid maximum is <= the true one: an optimistic bound
         if optimistic[j] <= best:
@@ -156,7 +181,7 @@ def true_lower_bound(chief, droe, window_s, layer, rows, plan=None, primer_grid=
         if found[names[j]] > best:
             best, best_j = found[names[j]], (j, mx)
     if best_j is None:
-        return TrueBound(0.0, "none", np.zeros(6), found)
+        return TrueBound(0.0, "none", np.zeros(6), found, peaks)
     j, mx = best_j
     # p = B^T lam with B in 1/(m/s) is dimensionless once lam is scaled to max|p| = 1: lam is then in m/s
-    return TrueBound(float(best), names[j], L[j] / mx, found)
+    return TrueBound(float(best), names[j], L[j] / mx, found, peaks)
