@@ -225,3 +225,40 @@ def test_cli_plan_schemes_and_strict(capsys, tmp_path):
     doc = json.loads(capsys.readouterr().out)
     assert doc["controlled"] == [0, 1, 2, 3] and doc["axes"] == "T"
     assert doc["total_dv_mps"] == pytest.approx(0.0747877, rel=1e-6)  # in-plane: the closed form's optimum
+
+
+def test_bound_skips_its_certificate_only_when_it_cannot_reach_what_is_asked():
+    """certify.true_lower_bound(needed=...): when no candidate's grid bound (an upper estimate of its
+    true bound) reaches ``needed``, no bound is claimed (NaN, success False); otherwise the same bound."""
+    for name in ("chernick2018-test6", "chernick2018-test1"):
+        r = Reconfiguration.from_scenario(name)
+        rows = ROW_SETS[r.control]
+        cf = closed_form(r)
+        full = true_lower_bound(r.chief, r.droe, r.window_s, r.model, rows, plan=cf)
+        assert full.success
+        args = (r.chief, r.droe, r.window_s, r.model, rows)
+        # no bound reaches 1.01 x a plan's cost (the grid max of |p| is within 1e-3 of the true one)
+        above = true_lower_bound(*args, plan=cf, needed=1.01 * cf.total_dv_mps)
+        assert not above.success and np.isnan(above.bound_mps) and above.candidates == {}
+        assert "no certified bound" in above.message
+        below = true_lower_bound(*args, plan=cf, needed=0.5 * full.bound_mps)
+        assert below.success and below.bound_mps == full.bound_mps and below.which == full.which
+
+
+def test_auto_returns_the_closed_form_with_a_true_bound_when_the_optimum_fails(monkeypatch):
+    """Test 6's closed form is not certified (the bound is skipped); if the optimum then fails, the closed
+    form is returned with the certified bound computed after all, never a NaN."""
+    import relorb.impulsive.auto as auto_mod
+    from relorb.errors import ConvergenceError
+
+    def failing(*args, **kwargs):
+        raise ConvergenceError("forced failure (test)")
+
+    monkeypatch.setattr(auto_mod, "_optimum", failing)
+    r = Reconfiguration.from_scenario("chernick2018-test6")
+    p = plan_reconfiguration(r, scheme="auto")
+    tb = true_lower_bound(r.chief, r.droe, r.window_s, r.model, ROW_SETS[r.control], plan=closed_form(r))
+    assert p.info["scheme_used"] == "closed-form" and "forced failure" in p.info["reason"]
+    assert p.lower_bound_mps == pytest.approx(tb.bound_mps, rel=1e-12)
+    assert p.info["gap_pct"] == pytest.approx(100 * (p.total_dv_mps - tb.bound_mps) / tb.bound_mps, rel=1e-9)
+    assert p.info["gap_pct"] > 1.0

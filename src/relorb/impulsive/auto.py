@@ -46,9 +46,6 @@ DEFAULT_MAX_GAP = 0.01
 #: exchange steps and the Newton polish then move the burns to continuous time, so the grid only needs to
 #: bracket the active maxima of |p|; ``relorb optimize`` keeps 600). Chosen in ``benchmarks/bench_auto.py``.
 AUTO_GRID = 200
-#: Exchange steps of the direct attempt (``auto``'s fallback, module docstring) before it gives up.
-DIRECT_STEPS = 0
-_DIRECT_PEAKS = "all"
 
 
 def _with(plan, *, lower_bound, info, reconf, strict):
@@ -72,12 +69,8 @@ def _gap_pct(total, bound):
     return 0.0 if -1e-6 < gap <= 1e3 * CERT_RTOL else gap
 
 
-def _optimum(reconf, naive, grid, primer_grid=None, initial_epochs=None, direct=False):
-    """The certified optimum of the reconfiguration's problem; ``direct``: the quick attempt (module
-    docstring) on the ``initial_epochs`` alone (``grid`` 2: the window ends), raising ConvergenceError
-    (or UnreachableTargetError) when it is not certified."""
+def _optimum(reconf, naive, grid, primer_grid=None, initial_epochs=None):
     layer = layer_of(reconf.model, naive)
-    quick = {"max_iter": DIRECT_STEPS, "polish_gap": np.inf, "fail_fast": True} if direct else {}
     return optimize(
         reconf.chief,
         reconf.droe,
@@ -90,7 +83,6 @@ def _optimum(reconf, naive, grid, primer_grid=None, initial_epochs=None, direct=
         primer_grid=primer_grid,
         per_orbit=BOUND_PER_ORBIT,
         initial_epochs=initial_epochs,
-        **quick,
     )
 
 
@@ -161,15 +153,12 @@ def plan_reconfiguration(
     max_gap: float = DEFAULT_MAX_GAP,
     strict: bool = False,
     grid: int = AUTO_GRID,
-    direct: bool = True,
 ):
     """A maneuver plan of ``reconf`` by ``scheme`` (module docstring); returns a ManeuverPlan.
 
     ``max_gap`` (fraction, default 0.01) is ``auto``'s acceptance gap of the closed form against the
     true lower bound. ``strict`` refuses (``InvalidInputError``) a reconfiguration outside the linear
     model's range (``range_checks``), which otherwise only adds notes with the size of the error.
-    ``direct`` (``auto`` only): try the direct attempt before the grid optimum (module docstring);
-    False computes the grid optimum at once (the two give the same certified optimum, to its tolerance).
     """
     if scheme not in SCHEMES:
         raise InvalidInputError(f"unknown scheme {scheme!r}; choose one of {', '.join(SCHEMES)}")
@@ -217,29 +206,18 @@ def plan_reconfiguration(
                 reason=reason,
             )
             return _with(cf, lower_bound=tb.bound_mps, info=info, reconf=reconf, strict=strict)
-    opt = None
-    how = "the grid optimum"
-    warm = None
-    if cf is not None and tb.which != "none":
-        # warm start: the closed form's epochs and the local maxima of its bound's |p| (>= 0.5 of the
-        # largest) join the initial grid (measured in benchmarks/bench_auto.py: the exchange then finds
-        # the active maxima in fewer steps; on a coarser grid it sometimes needs more)
-        g = pgrid.norms(tb.dual)
-        ismax = np.zeros(g.size, dtype=bool)
-        ismax[1:-1] = (g[1:-1] >= g[:-2]) & (g[1:-1] >= g[2:])
-        ismax[[0, -1]] = True
-        warm = np.concatenate([[m.t_s for m in cf.maneuvers], pgrid.t_s[ismax & (g >= 0.5 * g.max())]])
-        if direct and scheme == "auto":
-            # the direct attempt: an SOCP on these epochs alone, Newton on its burns, certified (or given up)
-            start = warm if _DIRECT_PEAKS == "best" else np.concatenate([warm, tb.peaks_s])
-            try:
-                opt = _optimum(reconf, naive, 2, pgrid, start, direct=True)
-                how = "the direct attempt"
-            except (ConvergenceError, UnreachableTargetError):
-                opt = None
     try:
-        if opt is None:
-            opt = _optimum(reconf, naive, grid, pgrid, warm)
+        warm = None
+        if cf is not None and tb.which != "none":
+            # warm start: the closed form's epochs and the local maxima of its bound's |p| (>= 0.5 of the
+            # largest) join the initial grid (measured in benchmarks/bench_auto.py: the exchange then finds
+            # the active maxima in fewer steps; on a coarser grid it sometimes needs more)
+            g = pgrid.norms(tb.dual)
+            ismax = np.zeros(g.size, dtype=bool)
+            ismax[1:-1] = (g[1:-1] >= g[:-2]) & (g[1:-1] >= g[2:])
+            ismax[[0, -1]] = True
+            warm = np.concatenate([[m.t_s for m in cf.maneuvers], pgrid.t_s[ismax & (g >= 0.5 * g.max())]])
+        opt = _optimum(reconf, naive, grid, pgrid, warm)
     except ConvergenceError as exc:
         if cf is None:
             raise
@@ -268,7 +246,7 @@ def plan_reconfiguration(
         reason = (
             f"the closed form ({cf.total_dv_mps:.6g} m/s) is "
             f"{_gap_pct(cf.total_dv_mps, opt.dual_bound_mps):.3g} % "
-            f"above the optimum's dual bound (> {100 * mg:g} %): the certified optimum ({how})"
+            f"above the optimum's dual bound (> {100 * mg:g} %): the certified optimum"
         )
     info = AutoInfo(
         scheme_used="optimal",

@@ -34,7 +34,7 @@ because the maximum is computed through the model, not read from Table 1.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -60,14 +60,12 @@ class TrueBound:
     | which       | name of the candidate that gave it                  | -    |
     | dual        | its multiplier, scaled so that max_t |p(t)| = 1     | m/s  |
     | candidates  | {name: bound_mps} of the candidates refined (no other could beat it) | m/s |
-    | peaks_s     | epochs of the grid's local maxima of every candidate's |p| above half its largest | s |
     """
 
     bound_mps: float
     which: str
     dual: np.ndarray
     candidates: dict
-    peaks_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def success(self) -> bool:
@@ -150,21 +148,9 @@ def true_lower_bound(
     G = primer_grid.norms_of(L)  # (m, K) grid |p|
     gmax = G.max(axis=1)
     optimistic = np.where((values > 0) & (gmax > 0), values / np.where(gmax > 0, gmax, 1.0), 0.0)
-    # where each candidate's primer peaks (the epochs a plan burning along it would use: a warm start):
-    # strict local maxima on the grid above half the largest, at most two per orbit of the window
-    ismax = np.ones(G.shape, dtype=bool)
-    ismax[:, 1:] &= G[:, 1:] > G[:, :-1]
-    ismax[:, :-1] &= G[:, :-1] >= G[:, 1:]
-    ismax &= G >= 0.5 * gmax[:, None]
-    cap = 2 * int(np.ceil(window_s / primer_grid.response.period_s)) + 2
-    peaks = []
-    for k in range(G.shape[0]):
-        i = np.flatnonzero(ismax[k])
-        peaks.append(primer_grid.t_s[i[np.argsort(G[k, i])[::-1][:cap]]])
-    peaks = np.unique(np.concatenate(peaks))
     if needed is not None and float(np.max(optimistic)) < needed:
         j = int(np.argmax(optimistic))
-        return TrueBound(float("nan"), names[j], L[j] / gmax[j] if gmax[j] > 0 else L[j], {}, peaks)
+        return TrueBound(float("nan"), names[j], L[j] / gmax[j] if gmax[j] > 0 else L[j], {})
     found, best_j, best, done = {}, None, 0.0, []
     for j in np.argsort(optimistic)[::-1]:  # the grid maximum is <= the true one: an optimistic bound
         if optimistic[j] <= best:
@@ -181,7 +167,7 @@ def true_lower_bound(
         if found[names[j]] > best:
             best, best_j = found[names[j]], (j, mx)
     if best_j is None:
-        return TrueBound(0.0, "none", np.zeros(6), found, peaks)
+        return TrueBound(0.0, "none", np.zeros(6), found)
     j, mx = best_j
     # p = B^T lam with B in 1/(m/s) is dimensionless once lam is scaled to max|p| = 1: lam is then in m/s
-    return TrueBound(float(best), names[j], L[j] / mx, found, peaks)
+    return TrueBound(float(best), names[j], L[j] / mx, found)

@@ -93,17 +93,11 @@ def _same_response(pgrid, response, per_orbit):
     )
 
 
-def _polished(
-    response, idx, b, droe, sol, epochs, mx, pgrid, *, tol, burn_threshold, merge_fraction, quick=False
-):
+def _polished(response, idx, b, droe, sol, epochs, mx, pgrid, *, tol, burn_threshold, merge_fraction):
     """The exchange iterate ``(epochs, sol)`` polished by Newton on its burn clusters (:mod:`.polish`),
     certified: returns ``(t, dv, lam, maxima, n_clusters)`` when the plan reaches the target (residual
     <= 1e-10 of the largest target component) and the dual bound of the polished multiplier, with the
-    certified max|p|, is within ``tol`` of its cost; None otherwise (the exchange goes on).
-
-    ``quick``: one start only (all clusters, or the basic one when they are too many), at most one
-    dropped burn (``kkt_polish``'s ``max_drops``): the direct attempt of ``impulsive.auto``, which falls
-    back to the exchange when it fails, so a failure should cost little."""
+    certified max|p|, is within ``tol`` of its cost; None otherwise (the exchange goes on)."""
     rows = list(idx)
     w = np.linalg.norm(sol.dv, axis=1)
     sup = w > 1e-9 * max(sol.cost, 1e-300)
@@ -139,16 +133,13 @@ def _polished(
     # them (nonnegative least squares: at most m burns). Every nonnegative combination of burns along p
     # at maxima with |p| = 1 costs the same, so when the optimum is not unique (e.g. |p| = 1 once per
     # orbit) or a cluster is superfluous, a basic one is an optimum as good as any
-    starts = [(sol.dual, tm, wc)] if n_cl <= len(rows) else []
+    starts = [(tm, wc)] if n_cl <= len(rows) else []
     basic = _basic_start(response, rows, b, sol.dual, tm)
     if basic is not None and (n_cl > len(rows) or basic[0].size < n_cl):
-        starts.append((sol.dual,) + basic)
-    if quick:
-        starts = starts[:1]
+        starts.append(basic)
     bmax = float(np.max(np.abs(b)))
-    while starts:
-        lam0, t_start, c_start = starts.pop(0)
-        lam, tau, c, ok = kkt_polish(response, rows, b, lam0, t_start, c_start, max_drops=1 if quick else 3)
+    for t_start, c_start in starts:
+        lam, tau, c, ok = kkt_polish(response, rows, b, sol.dual, t_start, c_start)
         if not ok:
             continue
         lam6 = np.zeros(6)
@@ -215,7 +206,6 @@ def optimize(
     primer_grid=None,
     first_tol=1e-9,
     initial_epochs=None,
-    fail_fast=False,
 ):
     """Fuel-optimal impulsive plan reaching ``droe`` within ``window_s`` ([CD18] Eqs. 18-19).
 
@@ -243,10 +233,6 @@ def optimize(
         certified (residual and dual bound within ``tol``), else the exchange goes on.
     initial_epochs : epochs (s) added to the initial grid (e.g. a closed-form plan's burns and the maxima
         of a multiplier's |p|: a coarse ``grid`` then suffices).
-    fail_fast : a quick attempt the caller falls back from (e.g. ``max_iter=0`` on a few candidate
-        epochs, ``polish_gap=inf``): each Newton polish tries one start and drops at most one burn, and
-        when the steps end neither certified nor polished :class:`ConvergenceError` is raised at once
-        (without the clean-up and the final certificate, no result attached).
     first_tol : clarabel tolerance of the initial grid SOCP (the exchange steps and the polish refine it).
     primer_grid : a :class:`~.primer.PrimerGrid` of the same chief, window, model and axes with
         ``per_orbit`` points per orbit to reuse (e.g. the one of ``impulsive.certify.true_lower_bound``).
@@ -365,7 +351,6 @@ def optimize(
                 tol=tol,
                 burn_threshold=burn_threshold,
                 merge_fraction=merge_fraction,
-                quick=fail_fast,
             )
             if polished is not None:
                 break
@@ -381,11 +366,6 @@ def optimize(
         new_sol = solve_fixed_epochs(response.matrix(cand)[:, list(idx)], b)
         solves += 1
         epochs, sol = cand, new_sol
-    if fail_fast and not converged and polished is None:
-        raise ConvergenceError(
-            f"not certified after {it} exchange steps and {tries} Newton polishes on {epochs.size} epochs "
-            f"(cost {sol.cost:.6g} m/s, dual bound {history[-1][1]:.6g} m/s)"
-        )
     if polished is not None:
         t_b, dv_b, lam, mx, n_ipm = polished
         converged = True
