@@ -62,6 +62,11 @@ __all__ = [
 
 #: Largest candidate-epoch grid accepted (memory grows as grid x 6 x 3).
 MAX_GRID = 20000
+#: Zoom rounds of the exchange steps' scan of |p| (``primer.primer_maxima``; 17 points a round shrink a
+#: bracket of two grid steps 8x, then a parabola): the scan only proposes epochs (the Newton polish and
+#: the SOCP place the burns) and tells when to certify; the certificate is the branch and bound. 2 rounds
+#: were ~3 % faster than 4 per ``auto`` fallback, with the same plans (16 cases, side by side).
+EXCHANGE_ZOOM_ROUNDS = 2
 #: Newton polishes tried per optimisation (each once the exchange iterate is within ``polish_gap``).
 MAX_POLISH_TRIES = 4
 
@@ -328,7 +333,9 @@ def optimize(
         lam = full_dual(sol.dual)
         # exchange steps scan |p| with the refined local maxima only (a lower estimate of max|p|);
         # the certificate (the branch-and-bound upper estimate) is computed once that closes the gap
-        mx = primer_maxima(response, lam, grid=pgrid, certify=False, min_fraction=0.7, rounds=4)
+        mx = primer_maxima(
+            response, lam, grid=pgrid, certify=False, min_fraction=0.7, rounds=EXCHANGE_ZOOM_ROUNDS
+        )
         bound = certified_bound(lam, droe, mx)
         if sol.cost == 0.0 or (sol.cost - bound) <= tol * sol.cost:
             mx = primer_maxima(response, lam, grid=pgrid, certify=True, min_fraction=0.7, rounds=4)

@@ -392,18 +392,18 @@ def check_primer_conditions(
     dv = np.asarray(dv_burns, dtype=float).reshape(-1, 3)
     mx = primer_maxima(response, lam, per_orbit=per_orbit) if maxima is None else maxima
     if tb.size:
-        p = primer_vector(response, lam, tb)
-        pn = np.linalg.norm(p, axis=1)
-        cosang = np.einsum("kj,kj->k", p, dv) / np.maximum(pn * np.linalg.norm(dv, axis=1), 1e-300)
-        mis = np.arccos(np.clip(cosang, -1.0, 1.0))
         h = 1e-4 * response.period_s
         tp = np.clip(tb + h, 0.0, response.window_s)
         tm = np.clip(tb - h, 0.0, response.window_s)
+        # p at the burns and at +-h around them: one evaluation of B
+        p_all = primer_vector(response, lam, np.concatenate([tb, tp, tm]))
+        n = tb.size
+        p = p_all[:n]
+        pn = np.linalg.norm(p, axis=1)
+        cosang = np.einsum("kj,kj->k", p, dv) / np.maximum(pn * np.linalg.norm(dv, axis=1), 1e-300)
+        mis = np.arccos(np.clip(cosang, -1.0, 1.0))
         slope = (
-            (
-                np.linalg.norm(primer_vector(response, lam, tp), axis=1)
-                - np.linalg.norm(primer_vector(response, lam, tm), axis=1)
-            )
+            (np.linalg.norm(p_all[n : 2 * n], axis=1) - np.linalg.norm(p_all[2 * n :], axis=1))
             / np.maximum(tp - tm, 1e-300)
             * response.period_s
         )
