@@ -14,11 +14,16 @@ target of 20 ms, and the worst auto time and auto / closed ratio separately for 
 form certified; optimum computed). Absolute times depend on the machine: the load average is printed
 beside them (before and after the run). ``--cpu`` times process CPU instead of wall clock.
 
-Run: python benchmarks/bench_auto.py [--repeat N] [--random N] [--cpu]
+``--against SRC`` times ``auto`` of another source tree (``git archive <commit> src | tar -x -C /tmp/base``,
+then ``--against /tmp/base/src``) in a worker process beside this tree's, case by case and alternately
+(so both see the same load): the before/after table with the ratio new / old.
+
+Run: python benchmarks/bench_auto.py [--repeat N] [--random N] [--cpu] [--against SRC]
 """
 
 import argparse
 import os
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -52,14 +57,9 @@ def best_ms(f, repeat):
 CPU = False
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=7)
-    ap.add_argument("--random", type=int, default=6)
-    ap.add_argument("--cpu", action="store_true", help="time process CPU instead of wall clock")
-    args = ap.parse_args()
-    global CPU
-    CPU = args.cpu
+def cases_of(n_random):
+    """(label, Reconfiguration) of the benchmark: the bundled scenarios (own control and "all") and
+    ``n_random`` seeded random ones (the generator of tests/impulsive/test_auto.py)."""
     cases = []
     for n in range(1, 8):
         r = Reconfiguration.from_scenario(f"chernick2018-test{n}")
@@ -67,9 +67,75 @@ def main():
         if r.control != "all":
             cases.append((f"test{n} all", r.with_(control="all")))
     rng = np.random.default_rng(7)
-    for j in range(args.random):
+    for j in range(n_random):
         r = _random_reconfiguration(rng, eccentric=bool(j % 2))
         cases.append((f"random{j} {'ecc' if j % 2 else 'nc'} {r.control}", r))
+    return cases
+
+
+def worker(n_random, repeat):
+    """--worker: for each case index read on stdin, print the best auto time (ms), the scheme used and
+    the delta-v of this process's relorb (the tree on its PYTHONPATH)."""
+    cases = cases_of(n_random)
+    for line in sys.stdin:
+        r = cases[int(line)][1]
+        p = plan_reconfiguration(r, scheme="auto")
+        t = best_ms(lambda r=r: plan_reconfiguration(r, scheme="auto"), repeat)
+        print(f"{t!r} {p.info['scheme_used']} {p.total_dv_mps!r}", flush=True)
+
+
+def against(src, args):
+    """Before/after: ``auto`` of the tree ``src`` (worker process) and of this one, alternately per case."""
+    cases = cases_of(args.random)
+    env = dict(os.environ, PYTHONPATH=str(Path(src).resolve()))
+    cmd = [sys.executable, __file__, "--worker", "--random", str(args.random), "--repeat", str(args.repeat)]
+    w = subprocess.Popen(
+        cmd + (["--cpu"] if CPU else []), env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
+    )
+    what = "process CPU time" if CPU else "wall time"
+    print(
+        f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; best of {args.repeat} calls x 2 "
+        f"alternations, {what}; old = {src}"
+    )
+    print(f"{'case':28s} {'old ms':>8s} {'new ms':>8s} {'new/old':>7s}  used (old / new)   same dv")
+    worst = [0.0, 0.0]
+    for i, (label, r) in enumerate(cases):
+        old, new = [], []
+        for _ in range(2):
+            w.stdin.write(f"{i}\n")
+            w.stdin.flush()
+            t, used_old, dv_old = w.stdout.readline().split()
+            old.append(float(t))
+            p = plan_reconfiguration(r, scheme="auto")
+            new.append(best_ms(lambda r=r: plan_reconfiguration(r, scheme="auto"), args.repeat))
+        to, tn = min(old), min(new)
+        worst = [max(worst[0], to), max(worst[1], tn)]
+        same = abs(float(dv_old) - p.total_dv_mps) <= 1e-6 * p.total_dv_mps
+        used = f"{used_old:11s}/ {p.info['scheme_used']:11s}"
+        print(f"{label:28s} {to:8.2f} {tn:8.2f} {tn / to:7.2f}  {used} {same}")
+    w.stdin.close()
+    w.wait()
+    print(
+        f"worst auto: old {worst[0]:.1f} ms, new {worst[1]:.1f} ms (target <= {TARGET_MS:g} ms); "
+        f"load average now {os.getloadavg()[0]:.1f}"
+    )
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--random", type=int, default=6)
+    ap.add_argument("--cpu", action="store_true", help="time process CPU instead of wall clock")
+    ap.add_argument("--against", metavar="SRC", help="another tree's src/ to compare auto with")
+    ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    global CPU
+    CPU = args.cpu
+    if args.worker:
+        return worker(args.random, args.repeat)
+    if args.against:
+        return against(args.against, args)
+    cases = cases_of(args.random)
     what = "process CPU time" if CPU else "wall time"
     load = os.getloadavg()[0]
     print(f"load average {load:.1f} on {os.cpu_count()} cores; best of {args.repeat} calls, {what}")
