@@ -5,8 +5,8 @@
 | scheme | what it returns | cost (this machine, ratios in ``benchmarks/bench_auto.py``) |
 |---|---|---|
 | ``"closed-form"`` | the closed forms of [CD18] Sec. V-VI (``closed_form.planner``), as the paper | ~0.4-5 ms |
-| ``"optimal"`` | the certified convex optimum (``optimal.optimize``) of the same problem | ~15-35 ms |
-| ``"auto"`` | the closed form when it is within ``max_gap`` of a TRUE lower bound, else the optimum | the closed form + the bound (~3-11 ms), or + the optimum (~20-35 ms) |
+| ``"optimal"`` | the certified convex optimum (``optimal.optimize``) of the same problem | ~13-30 ms |
+| ``"auto"`` | the closed form when it is within ``max_gap`` of a TRUE lower bound, else the optimum | the closed form + the bound (~3-11 ms), or + the optimum (~15-28 ms) |
 
 The "same problem" is the reconfiguration's control layer (``layers.layer_of(model, naive)``), its
 Eq. 15 target and its ``control`` rows; the optimum's burns may point anywhere (RTN). ``auto``'s
@@ -184,10 +184,12 @@ def plan_reconfiguration(
     if cf is not None:
         # the primer scan's matrices B(t), shared by the bound and (if needed) the optimum's certificate
         pgrid = PrimerGrid(ImpulseResponse(reconf.chief, reconf.window_s, layer), BOUND_PER_ORBIT)
+        # auto needs the certified bound only if it can certify the closed form (bound >= total / (1 + mg))
+        needed = cf.total_dv_mps / (1.0 + mg) / (1.0 + 1e-6) if scheme == "auto" else None
         tb = true_lower_bound(
-            reconf.chief, reconf.droe, reconf.window_s, layer, rows, plan=cf, primer_grid=pgrid
+            reconf.chief, reconf.droe, reconf.window_s, layer, rows, plan=cf, primer_grid=pgrid, needed=needed
         )
-        gap = _gap_pct(cf.total_dv_mps, tb.bound_mps)
+        gap = _gap_pct(cf.total_dv_mps, tb.bound_mps) if tb.success else None
         certified = gap is not None and gap <= 100.0 * mg
         if scheme == "closed-form" or certified:
             reason = (
@@ -219,6 +221,11 @@ def plan_reconfiguration(
     except ConvergenceError as exc:
         if cf is None:
             raise
+        if not tb.success:  # the bound was skipped (it could not certify the closed form): computed now
+            tb = true_lower_bound(
+                reconf.chief, reconf.droe, reconf.window_s, layer, rows, plan=cf, primer_grid=pgrid
+            )
+            gap = _gap_pct(cf.total_dv_mps, tb.bound_mps)
         info = AutoInfo(
             scheme_used="closed-form",
             gap_pct=gap,

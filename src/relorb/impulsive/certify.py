@@ -56,7 +56,7 @@ class TrueBound:
 
     | field       | meaning                                             | unit |
     |-------------|-----------------------------------------------------|------|
-    | bound_mps   | the best of the candidates' bounds (0 for a zero target) | m/s |
+    | bound_mps   | the best candidate's bound (0: zero target; NaN: ``needed`` out of reach) | m/s |
     | which       | name of the candidate that gave it                  | -    |
     | dual        | its multiplier, scaled so that max_t |p(t)| = 1     | m/s  |
     | candidates  | {name: bound_mps} of the candidates refined (no other could beat it) | m/s |
@@ -73,6 +73,8 @@ class TrueBound:
 
     @property
     def message(self) -> str:
+        if not self.success:
+            return f"no certified bound (no candidate reaches the bound asked for; best {self.which!r})"
         return f"true lower bound {self.bound_mps:.6g} m/s (weak duality, multiplier {self.which!r})"
 
     def to_json(self) -> dict:
@@ -84,13 +86,19 @@ class TrueBound:
         }
 
 
-def true_lower_bound(chief, droe, window_s, layer, rows, plan=None, primer_grid=None) -> TrueBound:
+def true_lower_bound(
+    chief, droe, window_s, layer, rows, plan=None, primer_grid=None, needed=None
+) -> TrueBound | None:
     """A true lower bound (m/s) on every plan reaching ``droe`` on ``rows`` within ``window_s`` through
     the control ``layer`` (see the module docstring). ``plan``: a :class:`~relorb.impulsive.plan.ManeuverPlan`
     whose burns suggest the ``primer-of-plan`` multiplier (optional). ``chief`` must be valid for the
     layer's ROE set (as every Reconfiguration's is). ``primer_grid``: an
     :class:`~relorb.impulsive.optimal.primer.PrimerGrid` of the same chief, window and layer to reuse
-    (built here otherwise)."""
+    (built here otherwise). ``needed`` (m/s): when no candidate can reach it (every candidate's bound
+    with the GRID maximum of |p|, an upper estimate of its true bound, is below ``needed``), the result
+    is returned at once, without the certified maximum, and is NOT a bound: ``bound_mps`` NaN,
+    ``success`` False, ``dual`` the most promising multiplier scaled to grid max |p| = 1 (e.g. ``auto``:
+    the closed form cannot be certified and the optimum is computed, warm-started from that primer)."""
     spec = check_layer(layer)
     c = check_chief(chief, spec.kind)
     window_s = float(window_s)
@@ -140,6 +148,9 @@ def true_lower_bound(chief, droe, window_s, layer, rows, plan=None, primer_grid=
     G = primer_grid.norms_of(L)  # (m, K) grid |p|
     gmax = G.max(axis=1)
     optimistic = np.where((values > 0) & (gmax > 0), values / np.where(gmax > 0, gmax, 1.0), 0.0)
+    if needed is not None and float(np.max(optimistic)) < needed:
+        j = int(np.argmax(optimistic))
+        return TrueBound(float("nan"), names[j], L[j] / gmax[j] if gmax[j] > 0 else L[j], {})
     found, best_j, best, done = {}, None, 0.0, []
     for j in np.argsort(optimistic)[::-1]:  # the grid maximum is <= the true one: an optimistic bound
         if optimistic[j] <= best:
