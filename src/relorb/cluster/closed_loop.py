@@ -68,6 +68,8 @@ from .continuation import TPBVPSolution
 from .hamiltonian import (
     costate_rhs,
     optimal_direction,
+    relative_target,
+    semi_major_axis,
     smoothed_throttle,
     state_rhs,
     switching_functions,
@@ -492,6 +494,8 @@ class ClosedLoopOptions:
     | replan_max_iter  | Newton iterations of each homotopy step                   | -    |
     | replan_q         | smoothing q of the re-plans and their flight (0: the nominal solution's q) | - |
     | replan_q_start   | first rung of the q ladder of a re-plan (used when below replan_q; 0: none) | - |
+    | replan_q_retry   | first rung of a second ladder (x10 per rung up to replan_q) tried when the first fails (0: none) | - |
+    | replan_reach_check | skip Newton when the Eq. 19-20 targets are out of reach in the horizon (:func:`replan_reachability`) | - |
     | replan_ladder_tol | Newton tolerance at replan_q_start (canonical)            | -    |
     | replan_chord     | keep the Jacobian after a full step that cut the residual below this factor (0: never) | - |
     | replan_int_tol   | Taylor tolerance of the re-plans' shooting (0: the solver core's 1e-14) | - |
@@ -507,6 +511,8 @@ class ClosedLoopOptions:
     replan_direct_iter: int = 25
     replan_q: float = 1e3
     replan_q_start: float = 100.0
+    replan_q_retry: float = 10.0
+    replan_reach_check: bool = True
     replan_ladder_tol: float = 1e-6
     replan_chord: float = 0.2
     replan_int_tol: float = REPLAN_INT_TOL
@@ -528,6 +534,7 @@ class ClosedLoopOptions:
             or int(self.replan_direct_iter) < 0
             or self.replan_q < 0
             or self.replan_q_start < 0
+            or self.replan_q_retry < 0
             or self.replan_ladder_tol <= 0
             or not 0 <= self.replan_chord < 1
             or self.replan_int_tol < 0
@@ -535,7 +542,8 @@ class ClosedLoopOptions:
         ):
             raise InvalidInputError(
                 "closed-loop options: min_horizon_s >= 0, replan_tol > 0, replan_max_iter >= 1, "
-                "replan_direct_iter >= 0, replan_q >= 0, replan_q_start >= 0, replan_ladder_tol > 0, "
+                "replan_direct_iter >= 0, replan_q >= 0, replan_q_start >= 0, replan_q_retry >= 0, "
+                "replan_ladder_tol > 0, "
                 "0 <= replan_chord < 1, replan_int_tol >= 0, 0 < replan_min_step <= replan_step <= 1 "
                 "required"
             )
@@ -832,6 +840,147 @@ def replan_q_ladder(q, options) -> list:
     return [q0, q] if 0 < q0 < q else [q]
 
 
+def replan_q_retry_ladder(q, options) -> list:
+    """The second ladder of a re-plan, tried from the plan's costates when the first fails:
+    ``replan_q_retry``, ten times that, ... (each below ``q``), then ``q``; ``[]`` when
+    ``replan_q_retry`` is 0 or not below ``replan_q_start`` (it would repeat the first ladder)."""
+    q0 = options.replan_q_retry
+    first = replan_q_ladder(q, options)
+    if not (0 < q0 < first[0]):
+        return []
+    out = []
+    while q0 < q:
+        out.append(q0)
+        q0 *= 10.0
+    return out + [q]
+
+
+#: Model margin of :func:`replan_reachability`, relative, on top of ``(n T)^2``: the double integrator
+#: leaves out the gravity gradient (|G| <= 2 n^2, which changes the thrust's effect on the terminal
+#: state by at most (n T)^2 / 3 in position and (n T)^2 in velocity) and the mass lost while thrusting
+#: (bounded separately: the acceleration uses the lightest mass the module can reach).
+REACH_MARGIN = 0.02
+
+
+@dataclass(frozen=True)
+class Reachability:
+    """Result of :func:`replan_reachability` (SI). ``reachable`` is False only when a necessary
+    condition fails: then no control within the thrust bound meets Eqs. 19-20 at t_f.
+
+    | field       | meaning                                                        | unit |
+    |-------------|----------------------------------------------------------------|------|
+    | horizon_s   | t_f - tau                                                      | s    |
+    | dv_need     | per k = 2..N, lower bound of the relative delta-v (E_min / A_rel) | m/s |
+    | dv_avail    | per k, A_rel * horizon (modules 1 and k at full thrust)         | m/s  |
+    | miss_r, miss_v | per k, the Eq. 19 miss of a coasting flight                  | m, m/s |
+    | dm_need, dm_avail | spread of the masses now, largest the disposal can close  | kg   |
+    | message     | "" or why the target is out of reach                            | -    |
+    """
+
+    reachable: bool
+    horizon_s: float
+    dv_need: tuple
+    dv_avail: tuple
+    miss_r: tuple
+    miss_v: tuple
+    dm_need: float
+    dm_avail: float
+    message: str = ""
+
+
+def replan_reachability(problem: ClusterProblem, q: float, int_tol=REPLAN_INT_TOL) -> Reachability:
+    """Necessary conditions for the terminal constraints of a re-posed problem (Eq. 19 relative
+    states, Eq. 20 masses) to be reachable from its initial (measured) states within its horizon T
+    with the design thrust (Table 1: T_k, C_k, D_k).
+
+    1. Every module coasts (sigma = gamma = 0) from its initial state to t_f in the design model
+       (Eq. 15, the re-plans' integrator): the Eq. 19 miss of module k, ``b_k = (X, V)`` (ECI,
+       target from module 1's coasting state minus module k's).
+    2. Thrust changes module k's state relative to the target by
+       ``(int_0^T (T - s) a ds, int_0^T a ds)`` (double integrator in the inertial frame; the target
+       moves with module 1, whose thrust enters through the rotation R(dOmega_1k), which keeps norms),
+       ``|a| <= A_rel = T_k / m_1,min + T_k / m_k,min``, ``m_min = m - (C_k + D_k) T / c`` (the
+       lightest mass reachable). The least control energy that produces b is
+       ``E_min = 12 |X|^2 / T^3 - 12 X.V / T^2 + 4 |V|^2 / T`` (linear a(s)); a control with
+       ``|a| <= A_rel`` has ``int |a|^2 <= A_rel int |a| = A_rel dv``, so it needs
+       ``dv >= E_min / A_rel`` [m/s], and at most ``A_rel T`` is available. Out of reach when
+       ``E_min / A_rel > (1 + REACH_MARGIN + (n T)^2) A_rel T`` (n: mean motion of module 1; not
+       decided, i.e. reachable, when n T > 1, where the double integrator is no bound).
+    3. Eq. 20: the masses can only fall, by at most ``(C_k + D_k) T / c`` (thrust and disposal at
+       once), so ``max m - min m`` must not exceed that.
+
+    Only necessary conditions: ``reachable`` may be True for a problem Newton cannot solve; it is
+    False only when none can be. Eq. 18 (element targets of module 1) is not checked. Raises
+    :class:`ConvergenceError` if the coasting integration fails."""
+    n = problem.n_modules
+    model = problem.model
+    sc = problem.scaling
+    horizon = float(problem.t_f)
+    y0 = np.asarray(problem.initial_states, dtype=float)
+    t_k, c_k, d_k = model.levels
+    c = model.exhaust_velocity
+    dm_avail = (c_k + d_k) * horizon / c
+    dm_need = float(np.max(y0[:, 6]) - np.min(y0[:, 6])) if problem.constraints.masses else 0.0
+    reasons = []
+    if dm_need > dm_avail:
+        reasons.append(f"the masses differ by {dm_need:.3g} kg > {dm_avail:.3g} kg the disposal can burn")
+    dv_need, dv_avail, miss_r, miss_v = [], [], [], []
+    if problem.constraints.relative:
+        # coast: a large -lambda_m (S_sigma / C = 1 + 1e3, S_gamma > 0: both throttles < 1e-6 at q >= 100)
+        # and a tiny lambda_v (the steering -lambda_v / |lambda_v| needs one)
+        lam = np.zeros((n, 7))
+        lam[:, 3] = 1e-9
+        lam[:, 6] = -1e3 * c / sc.velocity
+        yf_nd, _, _ = _propagate(problem, lam, q, False, int_tol)
+        yf = sc.state_to_si(yf_nd)
+        r1, v1 = yf[0, :3], yf[0, 3:6]
+        a1 = float(semi_major_axis(r1, v1, model.mu))
+        nt = math.sqrt(model.mu / abs(a1) ** 3) * horizon if a1 > 0 else math.inf
+        margin = 1.0 + REACH_MARGIN + nt * nt
+        m_min = y0[:, 6] - dm_avail
+        for k in range(1, n):
+            rt, vt = relative_target(
+                r1,
+                v1,
+                problem.dt_1k[k - 1],
+                math.cos(problem.dOmega_1k[k - 1]),
+                math.sin(problem.dOmega_1k[k - 1]),
+                model.mu,
+                problem.relative_j2,
+                model.re,
+            )
+            X, V = np.array(rt) - yf[k, :3], np.array(vt) - yf[k, 3:6]
+            a_rel = t_k / max(m_min[0], 1e-300) + t_k / max(m_min[k], 1e-300)
+            if np.any(m_min[[0, k]] <= 0):
+                a_rel = math.inf
+            T = horizon
+            e_min = 12.0 * (X @ X) / T**3 - 12.0 * (X @ V) / T**2 + 4.0 * (V @ V) / T
+            need, avail = e_min / a_rel, a_rel * T
+            dv_need.append(float(need))
+            dv_avail.append(float(avail))
+            miss_r.append(float(np.linalg.norm(X)))
+            miss_v.append(float(np.linalg.norm(V)))
+            if nt <= 1.0 and need > margin * avail:
+                reasons.append(
+                    f"module {k + 1} misses Eq. 19 by {miss_r[-1]:.3g} m, {miss_v[-1]:.3g} m/s and needs "
+                    f"dv >= {need:.3g} m/s > {avail:.3g} m/s available"
+                )
+    msg = ""
+    if reasons:
+        msg = f"target unreachable in the remaining {horizon:.4g} s: " + "; ".join(reasons)
+    return Reachability(
+        not reasons,
+        horizon,
+        tuple(dv_need),
+        tuple(dv_avail),
+        tuple(miss_r),
+        tuple(miss_v),
+        dm_need,
+        dm_avail,
+        msg,
+    )
+
+
 def replan(
     nominal: ClusterProblem, measured_states, tau_s, plan_states, plan_costates, q, nu_guess=(), options=None
 ):
@@ -862,17 +1011,38 @@ def replan(
     counts = {"jacobians": 0, "residuals": 0}
     its = 0
     r = None
-    ladder = replan_q_ladder(q, o)
-    path = "direct" + (f" (q {ladder[0]:g} -> {q:g})" if len(ladder) > 1 else "")
+    if o.replan_reach_check:
+        reach = replan_reachability(p, q, o.replan_int_tol or REPLAN_INT_TOL)
+        if not reach.reachable:  # no control meets Eqs. 19-20: Newton would stall on it
+            counts["residuals"] += 1
+            try:
+                f0 = replan_residual(p, _z_nd(p, zs_plan), q, False, int_tol)[0]
+                res0 = float(np.max(np.abs(f0)))
+            except ConvergenceError:
+                res0 = math.inf
+            dt = _time.perf_counter() - t0
+            msg = f"skipped: {reach.message} (residual of the plan's costates {res0:.3g})"
+            return None, ReplanRecord(float(tau_s), False, 0, res0, dt, msg, 0, counts["residuals"])
+    ladders = [replan_q_ladder(q, o)]
+    if replan_q_retry_ladder(q, o):
+        ladders.append(replan_q_retry_ladder(q, o))
+    tried = []
     if o.replan_direct_iter > 0:
-        z = _z_nd(p, zs_plan)
-        for qi in ladder:
-            tol_i = o.replan_tol if qi == q else max(o.replan_tol, o.replan_ladder_tol)
-            r = replan_newton(p, z, qi, tol_i, o.replan_direct_iter, int_tol, o.replan_chord, counts)
-            its += r.iterations
-            if not r.converged:
+        for ladder in ladders:
+            path = "direct" + (f" (q {' -> '.join(f'{v:g}' for v in ladder)})" if len(ladder) > 1 else "")
+            z = _z_nd(p, zs_plan)
+            for qi in ladder:
+                tol_i = o.replan_tol if qi == q else max(o.replan_tol, o.replan_ladder_tol)
+                r = replan_newton(p, z, qi, tol_i, o.replan_direct_iter, int_tol, o.replan_chord, counts)
+                its += r.iterations
+                if not r.converged:
+                    tried.append(f"{path} failed at q = {qi:g}: {r.message}")
+                    break
+                z = r.z
+            if r.converged:
+                if tried:
+                    path = f"{path}, after {'; '.join(tried)}"
                 break
-            z = r.z
     if r is None or not r.converged:
         path = "homotopy"
         s_ok, zs_ok, prev = 0.0, zs_plan, None  # s = 0: the plan itself
@@ -898,7 +1068,7 @@ def replan(
                         r, message=f"stalled at s = {s_ok:.3g} (step < {o.replan_min_step:g}): {r.message}"
                     )
                     break
-        path = f"homotopy ({steps} steps)"
+        path = f"homotopy ({steps} steps)" + (f", after {'; '.join(tried)}" if tried else "")
     dt = _time.perf_counter() - t0
     msg = f"{path}: {r.message}"
     rec = ReplanRecord(
