@@ -21,6 +21,8 @@ from relorb.cluster.closed_loop import (
     replan_newton,
     replan_problem,
     replan_q_ladder,
+    replan_q_retry_ladder,
+    replan_reachability,
     replan_residual,
     run_closed_loop,
     sample_inputs,
@@ -319,6 +321,75 @@ def test_replan_q_ladder_and_its_path(quick):
     assert np.max(np.abs(f)) < 2 * o.replan_tol  # also at the solver core's tolerance
     with pytest.raises(InvalidInputError, match="replan_chord"):
         ClosedLoopOptions(replan_chord=1.0)
+
+
+def test_replan_q_retry_ladder():
+    """The second ladder climbs by 10 from replan_q_retry to q; none when it would not start lower."""
+    assert replan_q_retry_ladder(1e3, ClosedLoopOptions()) == [10.0, 100.0, 1e3]
+    assert replan_q_retry_ladder(1e3, ClosedLoopOptions(replan_q_retry=30.0)) == [30.0, 300.0, 1e3]
+    assert replan_q_retry_ladder(1e3, ClosedLoopOptions(replan_q_retry=0.0)) == []
+    assert replan_q_retry_ladder(1e3, ClosedLoopOptions(replan_q_retry=100.0)) == []
+    assert replan_q_retry_ladder(10.0, ClosedLoopOptions()) == []  # q = 10: the first ladder is [10]
+    with pytest.raises(InvalidInputError, match="replan_q_retry"):
+        ClosedLoopOptions(replan_q_retry=-1.0)
+
+
+def _plan_at(sol, tau):
+    p = sol.problem
+    m = p.model
+    seg = fly_segment(
+        p, DesignTruth(rho=m.rho, cd=m.cd, area=m.area), plan_from_solution(sol, 0.0, "nominal"),
+        p.initial_states, 0.0, tau, np.ones(p.n_modules),
+    )
+    return seg.plan_states, seg.plan_costates
+
+
+def test_reachability_of_the_plan_itself_and_of_a_displaced_module(quick):
+    """From the plan's own state the plan reaches Eqs. 19-20, so the check must call it reachable
+    at every horizon (no false alarm); its coasting miss agrees with an independent scipy coast of
+    Eq. 15. 30 m off with 40 s to go needs ~0.065 m/s^2 RMS: out of reach, the re-plan is skipped
+    with the message, and Newton without the check does not converge either."""
+    from scipy.integrate import solve_ivp
+
+    from relorb.cluster.hamiltonian import relative_target
+    from relorb.cluster.model import design_rhs
+
+    sol = quick[0].solution
+    nom = sol.problem
+    for left in (40.0, 100.0, 400.0):
+        tau = nom.t_f - left
+        yp, lp = _plan_at(sol, tau)
+        rch = replan_reachability(replan_problem(nom, yp, tau), sol.q)
+        assert rch.reachable, rch
+        assert rch.horizon_s == pytest.approx(left)
+        assert all(a < b for a, b in zip(rch.dv_need, rch.dv_avail))
+    # coasting miss against scipy (left = 400 s)
+    yf = [
+        solve_ivp(
+            lambda t, y: design_rhs(y, 0.0, 0.0, 0.0, 0.0, nom.model), (0, 400.0), yp[k],
+            method="DOP853", rtol=1e-12, atol=1e-9,
+        ).y[:, -1]
+        for k in range(nom.n_modules)
+    ]
+    rt, _ = relative_target(
+        yf[0][:3], yf[0][3:6], nom.dt_1k[0], math.cos(nom.dOmega_1k[0]), math.sin(nom.dOmega_1k[0]),
+        nom.model.mu,
+    )
+    assert rch.miss_r[0] == pytest.approx(np.linalg.norm(np.array(rt) - yf[1][:3]), abs=1e-3)
+    # module 2 moved by 30 m with 40 s to go
+    tau = nom.t_f - 40.0
+    yp, lp = _plan_at(sol, tau)
+    y_hat = yp.copy()
+    y_hat[1, 0] += 30.0
+    rch = replan_reachability(replan_problem(nom, y_hat, tau), sol.q)
+    assert not rch.reachable and rch.dv_need[0] > rch.dv_avail[0]
+    assert rch.message.startswith("target unreachable in the remaining 40 s: module 2")
+    new, rec = replan(nom, y_hat, tau, yp, lp, sol.q, sol.nu_elem, ClosedLoopOptions())
+    assert new is None and not rec.converged and rec.iterations == 0 and rec.jacobians == 0
+    assert rec.message.startswith("skipped: target unreachable") and rec.residual > 1e-6
+    o = ClosedLoopOptions(replan_reach_check=False, replan_direct_iter=10, replan_max_iter=4)
+    new2, rec2 = replan(nom, y_hat, tau, yp, lp, sol.q, sol.nu_elem, o)
+    assert new2 is None and not rec2.converged and rec2.iterations > 0, rec2
 
 
 def test_space_weather_and_truth_epoch():
