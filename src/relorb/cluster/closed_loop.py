@@ -29,10 +29,13 @@ Re-planning (Eq. 42): at ``tau_j = j * replan_s`` (j >= 1, ``tau_j < t_f - min_h
 problem is re-posed from ``Y_hat(tau_j)`` with ``t_f - tau_j`` (the disposal weight of the cost,
 ``w_g(t) = 1 - eps (1 - t / t_f)``, is kept in absolute time: the re-posed problem gets
 ``eps' = eps (t_f - tau) / t_f``, which is the same function of absolute time) and solved at
-``replan_q`` from the plan's costates propagated to ``tau_j`` (warm start) by :func:`replan`: a q ladder
-(``replan_q_start`` then ``replan_q``) of :func:`replan_newton` steps (line search on plain residuals,
-chord steps, Taylor tolerance ``REPLAN_INT_TOL``), a homotopy in the initial state if that fails.
-A re-plan that does not converge (Newton's message is recorded) keeps the previous plan. Open
+``replan_q`` from the plan's costates propagated to ``tau_j`` (warm start) by :func:`replan`: first a
+reachability check (:func:`replan_reachability`: coasting miss of Eq. 19 against the least-energy
+double-integrator bound with the design thrust; an unreachable target is not given to Newton), then a
+q ladder (``replan_q_start`` then ``replan_q``) of :func:`replan_newton` steps (line search on plain
+residuals, chord steps, Taylor tolerance ``REPLAN_INT_TOL``), a second ladder from ``replan_q_retry``
+(10 -> 100 -> q) if it fails, a homotopy in the initial state if that fails too. A re-plan that does
+not converge or is skipped (the message is recorded) keeps the previous plan. Open
 loop: the nominal plan is flown from t_i to t_f with the same thrust errors; measurements are not
 used.
 
@@ -988,11 +991,17 @@ def replan(
     tau: its design states ``plan_states`` and costates ``plan_costates`` (SI, (N, 7)), which solve
     the TPBVP from ``plan_states`` (at the plan's q).
 
+    0. *reachability* (``replan_reach_check``): if :func:`replan_reachability` shows that no control
+       within the design thrust meets Eqs. 19-20 in the remaining horizon, Newton is not run: the
+       record says ``skipped: target unreachable in the remaining X s: ... needs dv >= Y m/s > Z m/s
+       available`` with the residual of the plan's costates (one plain integration);
     1. *direct*: :func:`replan_newton` from the plan's costates, first at ``replan_q_start`` (default
        100: the Eqs. 36-37 throttle is smooth over ten times more of S, and Newton converges from the
        plan's costates in 5-10 iterations where at q = 1e3 it needs 8 to > 40 near the end of the
        maneuver), to ``replan_ladder_tol``, then at ``q`` from that solution to ``replan_tol``
-       (``replan_direct_iter`` iterations each);
+       (``replan_direct_iter`` iterations each); if that fails, again from the plan's costates up the
+       ladder of :func:`replan_q_retry_ladder` (10 -> 100 -> q: with 40-160 s to go Newton at q = 100
+       from the plan crawls for > 25 damped steps where q = 10 converges in 8);
     2. *homotopy* (if 1 fails): the initial states move from the plan's to the measured ones,
        ``Y(s) = Y_plan + s (Y_hat - Y_plan)``, s = 0 -> 1, Newton at ``q`` at each s from a secant
        predictor; the step in s starts at ``replan_step``, doubles after a success and halves
