@@ -80,7 +80,7 @@ from .hamiltonian import (
 )
 from .newton import NewtonResult
 from .problem import N_PAR, ClusterProblem, module_params_canonical, params_from_pars
-from .shooting import eval_residual, module_integrator, module_integrator_batch, shooting_residual
+from .shooting import eval_residual, propagate_modules, shooting_residual
 
 # -------------------------------------------------------------------------------------------------
 # truth models (pluggable)
@@ -683,58 +683,6 @@ def _z_nd(problem, z_si):
     return np.concatenate([problem.scaling.costate_to_nd(z_si[: 7 * n].reshape(n, 7)).ravel(), z_si[7 * n :]])
 
 
-def _propagate(problem: ClusterProblem, lam0_nd, q, with_stm, tol):
-    """Every module from the problem's t_i to t_f (canonical units) at Taylor tolerance ``tol``: the
-    propagation of :func:`~relorb.cluster.shooting.propagate_modules` with the same compiled systems
-    (built once per process and tolerance). Returns ``(Yf, Lf, STM or None)``, STM (N, 14, 7) =
-    d[y, lambda](t_f) / d lambda(t_i); raises :class:`ConvergenceError` if a module fails."""
-    sc = problem.scaling
-    pars = module_params_canonical(problem, q)
-    y0 = sc.state_to_nd(problem.initial_states)
-    tf = problem.t_f / sc.time
-    n = problem.n_modules
-    Yf, Lf = np.empty((n, 7)), np.empty((n, 7))
-    if with_stm:
-        stm = np.empty((n, 14, 7))
-        tb, init_b = module_integrator_batch(tol=tol)
-        nb = init_b.shape[1]
-        for k0 in range(0, n, nb):
-            ks = list(range(k0, min(n, k0 + nb)))
-            st = init_b.copy()
-            for lane in range(nb):
-                k = ks[min(lane, len(ks) - 1)]  # idle lanes repeat the last module
-                st[:7, lane] = y0[k]
-                st[7:14, lane] = lam0_nd[k]
-            tb.set_time(np.zeros(nb))
-            tb.state[:] = st
-            tb.pars[:] = pars[:, None]
-            tb.propagate_until(np.full(nb, tf))
-            for lane, k in enumerate(ks):
-                oc = tb.propagate_res[lane][0]
-                if not np.all(np.isfinite(tb.state[:, lane])) or str(oc) != "taylor_outcome.time_limit":
-                    raise ConvergenceError(f"integration of module {k + 1} failed ({oc})")
-                Yf[k] = tb.state[:7, lane]
-                Lf[k] = tb.state[7:14, lane]
-                stm[k] = tb.state[14:, lane].reshape(14, 7)
-        return Yf, Lf, stm
-    ta, init = module_integrator(variational=False, tol=tol)
-    for k in range(n):
-        st = init.copy()
-        st[:7] = y0[k]
-        st[7:14] = lam0_nd[k]
-        ta.state[:] = st
-        ta.time = 0.0
-        ta.pars[:] = pars
-        oc = ta.propagate_until(tf)[0]
-        if str(oc) != "taylor_outcome.time_limit" or not np.all(np.isfinite(ta.state)):
-            raise ConvergenceError(
-                f"integration of module {k + 1} failed ({oc}) at t = {ta.time * sc.time:.1f} s"
-            )
-        Yf[k] = ta.state[:7]
-        Lf[k] = ta.state[7:14]
-    return Yf, Lf, None
-
-
 def replan_residual(problem: ClusterProblem, z, q, with_jac=True, int_tol=REPLAN_INT_TOL):
     """Shooting residual F(z) and (``with_jac``) its Jacobian dF/dz, as
     :func:`~relorb.cluster.shooting.shooting_residual` (``z`` = [lambda0 (7N), nu_elem], canonical) but
@@ -743,7 +691,7 @@ def replan_residual(problem: ClusterProblem, z, q, with_jac=True, int_tol=REPLAN
         return shooting_residual(problem, z, q, with_jac=with_jac)
     n = problem.n_modules
     lam0 = z[: 7 * n].reshape(n, 7)
-    Yf, Lf, stm = _propagate(problem, lam0, q, with_jac, int_tol)
+    Yf, Lf, stm = propagate_modules(problem, lam0, q, with_stm=with_jac, tol=int_tol)
     F, dF = eval_residual(problem, Yf, Lf, z[7 * n :])
     if not with_jac:
         return F, None
@@ -934,7 +882,7 @@ def replan_reachability(problem: ClusterProblem, q: float, int_tol=REPLAN_INT_TO
         lam = np.zeros((n, 7))
         lam[:, 3] = 1e-9
         lam[:, 6] = -1e3 * c / sc.velocity
-        yf_nd, _, _ = _propagate(problem, lam, q, False, int_tol)
+        yf_nd, _, _ = propagate_modules(problem, lam, q, with_stm=False, tol=int_tol)
         yf = sc.state_to_si(yf_nd)
         r1, v1 = yf[0, :3], yf[0, 3:6]
         a1 = float(semi_major_axis(r1, v1, model.mu))
