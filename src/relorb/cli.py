@@ -333,7 +333,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sp.set_defaults(func=_cmd_scenarios)
     sp = scenario_command(
-        "plan", _cmd_plan, "impulsive maneuver plan (seed 000): closed form, optimum or auto", naive=True
+        "plan", _cmd_plan, "impulsive maneuver plan ([CD18]): closed form, optimum or auto", naive=True
     )
     sp.add_argument(
         "--scheme",
@@ -395,7 +395,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--oem", metavar="FILE", help="write the sampled states as a CCSDS OEM 2.0 (KVN) file")
     sp.set_defaults(func=_cmd_propagate)
 
-    cl = sub.add_parser("cluster", help="cluster flight with on-off thrusters (seed 001)")
+    cl = sub.add_parser("cluster", help="cluster flight with on-off thrusters ([MMG14])")
     csub = cl.add_subparsers(dest="cluster_command", required=True)
     sp = csub.add_parser("establish", help="optimal cooperative establishment maneuver (TPBVP)")
     sp.add_argument("scenario", help=scenario_help)

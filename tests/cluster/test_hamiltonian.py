@@ -1,5 +1,5 @@
 """Tests of the Hamiltonian, costate equations, switching logic and terminal functions
-(seed 001, Eqs. 18-37, Appendix A)."""
+([MMG14], Eqs. 18-37, Appendix A)."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""Tests of the cluster scenario parser (seed 001, Table 2 and Section VI)."""
+"""Tests of the cluster scenario parser ([MMG14], Table 2 and Section VI)."""
 
 import math
 

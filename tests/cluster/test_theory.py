@@ -1,4 +1,4 @@
-"""Numerical checks of Theorem 1 (seed 001, Eqs. 43-63) and its corrections."""
+"""Numerical checks of Theorem 1 ([MMG14], Eqs. 43-63) and its corrections."""
 
 import math
 

@@ -31,4 +31,4 @@ def test_cluster_section(tmp_path, monkeypatch):
     assert again.summary["establishment"]["propellant_kg"] == pytest.approx(
         s.summary["establishment"]["propellant_kg"], rel=1e-12
     )
-    assert "*Fig. 6(a) of seed 001" in s.markdown  # captions under the figures
+    assert "*Fig. 6(a) of [MMG14]" in s.markdown  # captions under the figures

@@ -1,4 +1,4 @@
-"""Post-maneuver coast of the cluster (seed 001, Sections II, V and VI.A), with events.
+"""Post-maneuver coast of the cluster ([MMG14], Sections II, V and VI.A), with events.
 
 After the establishment maneuver the modules fly ballistically until the distance bounds of
 Eq. 1 / Eq. 65 (D_min <= d_ij <= D_max) or the element tolerances of Eq. 2 on module 1 are

@@ -1,4 +1,4 @@
-"""Pontryagin's principle for the cooperative on-off maneuver (seed 001, Eqs. 18-37, Appendix A).
+"""Pontryagin's principle for the cooperative on-off maneuver ([MMG14], Eqs. 18-37, Appendix A).
 
 Everything here is plain arithmetic on its arguments, so the same function evaluates numpy
 arrays (tests, plots, reports) and builds heyoka expressions (the Taylor integrator of

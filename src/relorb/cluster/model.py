@@ -1,4 +1,4 @@
-"""Design model of seed 001 (Mazal, Mingotti & Gurfil): thrusters, dual-engine form, Eq. 15.
+"""Design model of [MMG14] (Mazal, Mingotti & Gurfil): thrusters, dual-engine form, Eq. 15.
 
 Each module ``k`` of the cluster carries the state ``y_k = [x, y, z, vx, vy, vz, m]`` (Eq. 16) in
 ECI and obeys the *design model* (Eq. 15)::
@@ -44,12 +44,12 @@ from ..errors import InvalidInputError
 
 #: Most samples a coast keeps in memory: the grid states (6 N floats per sample), the N(N-1)/2 distances
 #: and module 1's a, e, i, about 0.2 kB per sample for N = 3. 1.6 million samples (~0.35 GB) cover
-#: the 3-year mission of seed 001 at the default 60 s sampling.
+#: the 3-year mission of [MMG14] at the default 60 s sampling.
 MAX_COAST_SAMPLES = 1_600_000
-#: The longest coast at the default 60 s sampling (1111 days, just over seed 001's 3-year mission).
+#: The longest coast at the default 60 s sampling (1111 days, just over [MMG14]'s 3-year mission).
 MAX_COAST_DAYS = MAX_COAST_SAMPLES * 60.0 / 86400.0
 
-#: Table 1 of seed 001: (T_k, C_k, D_k) as multiples of T_n for each thruster mode.
+#: Table 1 of [MMG14]: (T_k, C_k, D_k) as multiples of T_n for each thruster mode.
 MODES = {
     "I": (math.sqrt(2.0), 2.0, 0.0),  # one thruster of each pair, orthogonal pairs
     "II": (0.0, 0.0, 2.0),  # both thrusters of one pair: disposal only
@@ -63,13 +63,13 @@ THRUSTER_DIRECTIONS_BODY = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.
 
 
 def thruster_levels(mode: str, thrust_n: float):
-    """Table 1 of seed 001: ``(T_k, C_k, D_k)`` in N for thruster ``mode`` (I..V) and nominal thrust
+    """Table 1 of [MMG14]: ``(T_k, C_k, D_k)`` in N for thruster ``mode`` (I..V) and nominal thrust
     ``thrust_n`` [N] of a single thruster. ``T_k`` is the effective thrust of engine E1, ``C_k``
     its propellant flow times Isp g0, ``D_k`` the disposal flow of E2 times Isp g0."""
     key = str(mode).upper()
     if key not in MODES:
         raise InvalidInputError(
-            f"unknown thruster mode {mode!r}; choose one of {', '.join(MODES)} (Table 1 of seed 001)"
+            f"unknown thruster mode {mode!r}; choose one of {', '.join(MODES)} (Table 1 of [MMG14])"
         )
     if not (thrust_n > 0 and math.isfinite(thrust_n)):
         raise InvalidInputError(

@@ -1,4 +1,4 @@
-"""Theorem 1 of seed 001 (Section V): the terminal states of Eq. 19 give a_k(t_f) > a_1(t_f).
+"""Theorem 1 of [MMG14] (Section V): the terminal states of Eq. 19 give a_k(t_f) > a_1(t_f).
 
 What the numbers say (``tests/cluster/test_theory.py``):
 

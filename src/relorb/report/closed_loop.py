@@ -153,7 +153,7 @@ def section(out_dir: Path, n_runs: int = 22, seed: int = 1, options: dict | None
     )
     return Section(
         key="closed_loop",
-        title="Closed-loop guidance under errors (seed 001, Sec. VI.B, Fig. 8)",
+        title="Closed-loop guidance under errors ([MMG14], Sec. VI.B, Fig. 8)",
         markdown=md,
         summary=summary,
         figures=(FIG8,),

@@ -411,7 +411,7 @@ Fig. 7(a) (bounded for the whole mission); the multi-year high-fidelity coast is
 
 ![Fig. 6(a)]({figs[0]})
 
-*Fig. 6(a) of seed 001: throttle sigma and disposal gamma of each module (on-off at the final q) and the
+*Fig. 6(a) of [MMG14]: throttle sigma and disposal gamma of each module (on-off at the final q) and the
 module masses, equal at t_f (Eq. 20).*
 
 ![Fig. 6(b)]({figs[1]})
@@ -455,7 +455,7 @@ D_min / D_max (red) and the Eq. 6/9 bounds (dotted, one colour per pair); the le
     }
     return Section(
         key="cluster",
-        title="Cluster establishment and coast (seed 001, Fig. 6, Section VI.A)",
+        title="Cluster establishment and coast ([MMG14], Fig. 6, Section VI.A)",
         markdown=md,
         summary=summary,
         figures=tuple(figs),

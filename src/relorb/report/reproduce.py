@@ -94,7 +94,7 @@ def _headline(topic, summary) -> str:
             )
         if topic == "formation":
             ok = [n for n, t in summary["tests"].items() if t.get("status") == "ok"]
-            return f"{len(ok)} of {len(summary['tests'])} tests of seed 000 planned and flown with J2"
+            return f"{len(ok)} of {len(summary['tests'])} tests of [CD18] planned and flown with J2"
         if topic == "stm_accuracy":
             ch = summary["chiefs"]
             return (

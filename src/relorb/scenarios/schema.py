@@ -320,7 +320,7 @@ CLUSTER = Table(
                     0.0,
                     1.0e6,
                     lo_open=True,
-                    hint="the maneuver length t_f - t_i in seconds (seed 001: 5800 s)",
+                    hint="the maneuver length t_f - t_i in seconds ([MMG14]: 5800 s)",
                 ),
                 "disposal_preference": Num(0.0, 1.0, hi_open=True),
                 "q_final": Num(0.0, 1e12, lo_open=True),
@@ -332,10 +332,10 @@ CLUSTER = Table(
         "thruster": Table(
             {
                 "T_n_N": Num(
-                    0.0, 1000.0, lo_open=True, hint="the nominal thrust is in newtons (seed 001: 0.015 N)"
+                    0.0, 1000.0, lo_open=True, hint="the nominal thrust is in newtons ([MMG14]: 0.015 N)"
                 ),
                 "isp_s": Num(
-                    0.0, 1.0e5, lo_open=True, hint="the specific impulse is in seconds (seed 001: 70 s)"
+                    0.0, 1.0e5, lo_open=True, hint="the specific impulse is in seconds ([MMG14]: 70 s)"
                 ),
                 "mode": Str(_thruster_modes, upper=True),
             },
@@ -558,7 +558,7 @@ def _cross_formation(data, source):
         _fail(
             source,
             "chief.i_deg",
-            f"{chief['i_deg']!r} deg is equatorial: the ROE of Eq. 4 of seed 000 are singular "
+            f"{chief['i_deg']!r} deg is equatorial: the ROE of Eq. 4 of [CD18] are singular "
             "there (diy = dOmega sin i); use an inclined chief",
         )
     has_o, has_s = "window_orbits" in rec, "window_s" in rec
