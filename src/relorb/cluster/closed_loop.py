@@ -80,7 +80,7 @@ from .hamiltonian import (
 )
 from .newton import NewtonResult
 from .problem import N_PAR, ClusterProblem, module_params_canonical, params_from_pars
-from .shooting import eval_residual, propagate_modules, shooting_residual
+from .shooting import INTEGRATOR_TOL, propagate_modules, shooting_residual
 
 # -------------------------------------------------------------------------------------------------
 # truth models (pluggable)
@@ -686,22 +686,9 @@ def _z_nd(problem, z_si):
 def replan_residual(problem: ClusterProblem, z, q, with_jac=True, int_tol=REPLAN_INT_TOL):
     """Shooting residual F(z) and (``with_jac``) its Jacobian dF/dz, as
     :func:`~relorb.cluster.shooting.shooting_residual` (``z`` = [lambda0 (7N), nu_elem], canonical) but
-    integrated at ``int_tol`` (``None``: the solver's own ``shooting_residual`` at 1e-14)."""
-    if int_tol is None:
-        return shooting_residual(problem, z, q, with_jac=with_jac)
-    n = problem.n_modules
-    lam0 = z[: 7 * n].reshape(n, 7)
-    Yf, Lf, stm = propagate_modules(problem, lam0, q, with_stm=with_jac, tol=int_tol)
-    F, dF = eval_residual(problem, Yf, Lf, z[7 * n :])
-    if not with_jac:
-        return F, None
-    J = np.zeros((F.size, z.size))
-    for k in range(n):
-        dY = dF[:, 7 * k : 7 * k + 7]
-        dL = dF[:, 7 * n + 7 * k : 7 * n + 7 * k + 7]
-        J[:, 7 * k : 7 * k + 7] = dY @ stm[k, :7] + dL @ stm[k, 7:]
-    J[:, 7 * n :] = dF[:, 14 * n :]
-    return F, J
+    integrated at ``int_tol`` (``None`` or 0: the solver core's 1e-14)."""
+    tol = int_tol or INTEGRATOR_TOL  # None or 0: the solver core's tolerance
+    return shooting_residual(problem, z, q, with_jac=with_jac, tol=tol)
 
 
 def replan_newton(

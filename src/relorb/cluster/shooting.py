@@ -287,22 +287,22 @@ def propagate_modules(problem: ClusterProblem, lam0_nd, q, with_stm=True, tol=IN
 JACOBIAN_TOL = 1e-8
 
 
-def shooting_residual(problem, z, q, with_jac=True, jac_tol=None):
+def shooting_residual(problem, z, q, with_jac=True, jac_tol=None, tol=INTEGRATOR_TOL):
     """Residual F(z) and (optionally) Jacobian dF/dz of the shooting problem; ``z`` = [lambda0 (7N),
-    nu_elem] in canonical units.
+    nu_elem] in canonical units; integrated at Taylor tolerance ``tol``.
 
-    With ``jac_tol`` the residual comes from the plain integrator (INTEGRATOR_TOL) and the Jacobian from
+    With ``jac_tol`` the residual comes from the plain integrator (``tol``) and the Jacobian from
     the variational integrator of tolerance ``jac_tol`` (cheaper; the Jacobian of a quasi-Newton step
     need not be exact, the residual must be); without it both come from one variational integration at
-    INTEGRATOR_TOL."""
+    ``tol``."""
     n = problem.n_modules
     lam0 = z[: 7 * n].reshape(n, 7)
     nu = z[7 * n :]
     if with_jac and jac_tol is not None:
-        Yf, Lf, _ = propagate_modules(problem, lam0, q, with_stm=False)
+        Yf, Lf, _ = propagate_modules(problem, lam0, q, with_stm=False, tol=tol)
         _, _, stm = propagate_modules(problem, lam0, q, with_stm=True, tol=jac_tol)
     else:
-        Yf, Lf, stm = propagate_modules(problem, lam0, q, with_stm=with_jac)
+        Yf, Lf, stm = propagate_modules(problem, lam0, q, with_stm=with_jac, tol=tol)
     F, dF = eval_residual(problem, Yf, Lf, nu)
     if not with_jac:
         return F, None
