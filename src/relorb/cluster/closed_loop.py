@@ -78,7 +78,7 @@ from .hamiltonian import (
     switching_functions,
     terminal_metrics,
 )
-from .newton import NewtonResult
+from .newton import NewtonResult, backtrack, newton_step
 from .problem import N_PAR, ClusterProblem, module_params_canonical, params_from_pars
 from .shooting import INTEGRATOR_TOL, propagate_modules, shooting_residual
 
@@ -733,32 +733,16 @@ def replan_newton(
             return NewtonResult(z, hist[-1], it, True, "converged", tuple(hist))
         if it >= max_iter:
             return NewtonResult(z, hist[-1], it, False, "max iterations", tuple(hist))
-        try:
-            dz = np.linalg.solve(J, -F)
-        except np.linalg.LinAlgError:
-            dz = np.linalg.lstsq(J, -F, rcond=None)[0]
-        f0 = float(F @ F)
-        alpha, accepted = 1.0, False
-        while alpha >= 1.0 / 1024:
-            zt = z + alpha * dz
-            try:
-                Ft = ev(zt, False)[0]
-                ft = float(Ft @ Ft)
-            except ConvergenceError:
-                ft = math.inf
-            if ft <= (1.0 - 1e-4 * alpha) * f0 or (ft < f0 and alpha < 1.0):
-                accepted = True
-                break
-            alpha *= 0.5
-        if not accepted:
+        found = backtrack(lambda zz: ev(zz, False), z, newton_step(J, F), float(F @ F))
+        if found is None:
             if not fresh:  # the kept (chord) Jacobian misled the step: refresh it and retry
                 F, J = ev(z, True)
                 fresh = True
                 continue
             msg = "line search failed (no decrease of ||F||)"
             return NewtonResult(z, hist[-1], it, False, msg, tuple(hist))
+        alpha, z, Ft, _ = found
         it += 1
-        z = zt
         rt = float(np.max(np.abs(Ft)))
         if chord > 0 and alpha == 1.0 and rt <= chord * hist[-1]:
             F, fresh = Ft, False

@@ -96,6 +96,34 @@ def _lm_polish(problem, z, q, tol, max_iter, it0, hist):
     )
 
 
+def newton_step(J, F):
+    """The Newton direction ``dz = -J^-1 F`` (least squares when ``J`` is singular)."""
+    try:
+        return np.linalg.solve(J, -F)
+    except np.linalg.LinAlgError:
+        return np.linalg.lstsq(J, -F, rcond=None)[0]
+
+
+def backtrack(evaluate, z, dz, f0, alpha_min=1.0 / 1024):
+    """Armijo backtracking on ``||F||_2^2`` along ``dz`` from ``z`` (``f0 = ||F(z)||_2^2``): alpha = 1, 1/2,
+    ... down to ``alpha_min``; the first trial with ``||F||^2 <= (1 - 1e-4 alpha) f0`` (or any decrease once
+    alpha < 1) is accepted. ``evaluate(z)`` returns ``(F, extra)`` and may raise ConvergenceError (a
+    trial that cannot be integrated counts as no decrease). Returns ``(alpha, z_t, F_t, extra)`` of the
+    accepted trial, or None when the search fails."""
+    alpha = 1.0
+    while alpha >= alpha_min:
+        zt = z + alpha * dz
+        try:
+            Ft, extra = evaluate(zt)
+            ft = float(Ft @ Ft)
+        except ConvergenceError:
+            ft = math.inf
+        if ft <= (1.0 - 1e-4 * alpha) * f0 or (ft < f0 and alpha < 1.0):
+            return alpha, zt, Ft, extra
+        alpha *= 0.5
+    return None
+
+
 def newton_solve(
     problem,
     z0,
@@ -162,25 +190,11 @@ def _newton_broyden(problem, z0, q, tol, max_iter, verbose, levenberg_marquardt,
     while it < max_iter:
         if hist[-1] <= tol:
             return NewtonResult(z, hist[-1], it, True, "converged", tuple(hist), n_jac, J)
-        try:
-            dz = np.linalg.solve(J, -F)
-        except np.linalg.LinAlgError:
-            dz = np.linalg.lstsq(J, -F, rcond=None)[0]
+        dz = newton_step(J, F)
         f0 = float(F @ F)
-        alpha = 1.0
-        accepted = False
-        while alpha >= (1.0 / 1024 if exact else 1.0 / 8):
-            zt = z + alpha * dz
-            try:
-                Ft, _ = shooting_residual(problem, zt, q, with_jac=False)
-                ft = float(Ft @ Ft)
-            except ConvergenceError:
-                ft = math.inf
-            if ft <= (1.0 - 1e-4 * alpha) * f0 or (ft < f0 and alpha < 1.0):
-                accepted = True
-                break
-            alpha *= 0.5
-        if not accepted:
+        alpha_min = 1.0 / 1024 if exact else 1.0 / 8  # a Broyden step that needs more damping: re-evaluate J
+        found = backtrack(lambda zz: shooting_residual(problem, zz, q, with_jac=False), z, dz, f0, alpha_min)
+        if found is None:
             if not exact:  # the Broyden matrix misleads: the exact Jacobian at z, and the step again
                 try:
                     F, J = shooting_residual(problem, z, q)
@@ -195,9 +209,10 @@ def _newton_broyden(problem, z0, q, tol, max_iter, verbose, levenberg_marquardt,
                 )
             r = _lm_polish(problem, z, q, tol, max_iter, it, hist)
             return replace(r, jacobians=r.jacobians + n_jac)
+        alpha, zt, Ft, _ = found
         it += 1
         s = zt - z
-        good = math.sqrt(ft) <= contraction * math.sqrt(f0)
+        good = math.sqrt(float(Ft @ Ft)) <= contraction * math.sqrt(f0)
         z, F_old, F = zt, F, Ft
         hist.append(float(np.max(np.abs(F))))
         if verbose:
@@ -235,33 +250,24 @@ def _newton_exact(problem, z0, q, tol=1e-10, max_iter=40, verbose=False, levenbe
     for it in range(1, max_iter + 1):
         if hist[-1] <= tol:
             return NewtonResult(z, hist[-1], it - 1, True, "converged", tuple(hist), n_jac, J)
-        try:
-            dz = np.linalg.solve(J, -F)
-        except np.linalg.LinAlgError:
-            dz = np.linalg.lstsq(J, -F, rcond=None)[0]
+        dz = newton_step(J, F)
         f0 = float(F @ F)
-        alpha = 1.0
-        accepted = False
-        while alpha >= 1.0 / 1024:
-            zt = z + alpha * dz
-            try:
-                n_jac += 1
-                Ft, Jt = shooting_residual(problem, zt, q)
-                ft = float(Ft @ Ft)
-            except ConvergenceError:
-                ft = math.inf
-            if ft <= (1.0 - 1e-4 * alpha) * f0 or (ft < f0 and alpha < 1.0):
-                accepted = True
-                break
-            alpha *= 0.5
-        if not accepted:
+        trials = [0]
+
+        def evaluate(zz, trials=trials):
+            trials[0] += 1
+            return shooting_residual(problem, zz, q)
+
+        found = backtrack(evaluate, z, dz, f0)
+        n_jac += trials[0]
+        if found is None:
             if not levenberg_marquardt:
                 return NewtonResult(
                     z, hist[-1], it, False, "line search failed (no decrease of ||F||)", tuple(hist), n_jac
                 )
             r = _lm_polish(problem, z, q, tol, max_iter, it, hist)
             return replace(r, jacobians=r.jacobians + n_jac)
-        z, F, J = zt, Ft, Jt
+        alpha, z, F, J = found
         hist.append(float(np.max(np.abs(F))))
         if verbose:
             progress(f"  newton it {it}: |F|max = {hist[-1]:.3e} (step {alpha:g})")
