@@ -136,6 +136,8 @@ def test_optimize_rejects_a_bad_grid():
 
 ESTABLISH_KEYS = {
     "scenario",
+    "success",  # TPBVP converged and (when the polish ran) the flown on-off law meets its targets
+    "tpbvp_success",
     "converged",
     "q_final",
     "iterations",

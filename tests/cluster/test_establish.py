@@ -9,6 +9,8 @@ from relorb.cluster.establish import establish_scenario
 
 KEYS = {
     "scenario",
+    "success",  # TPBVP converged and (when the polish ran) the flown on-off law meets its targets
+    "tpbvp_success",
     "converged",
     "q_final",
     "iterations",

@@ -177,6 +177,12 @@ class EstablishmentResult:
     | degenerate       | some module is singular at q_final (None below SINGULAR_MIN_Q) |      |
     | onoff            | the flown on-off law after the switching-time polish (or None) |      |
     | command_profile  | per module, the flown law as commands (:func:`relorb.cluster.onoff.command_profile`) | |
+    | onoff_attempted  | the polish was started (it may have failed: ``onoff`` None)   |      |
+
+    ``success`` is the TPBVP's convergence (``tpbvp_success``) *and*, when the on-off polish was run, the flown
+    law meeting its targets (``onoff_success``: 1 cm, 1e-5 m/s, 1 mg; None when the polish was not run).
+    ``flown_final_states`` / ``flown_propellant_kg``: the law that is flown (the polished on-off law when it
+    met its targets, else the smoothed law of the continuation).
     """  # noqa: E501  wide table in the docstring
 
     scenario: str
@@ -199,27 +205,57 @@ class EstablishmentResult:
     onoff: object = None
     onoff_message: str = ""
     command_profile: tuple = ()
+    onoff_attempted: bool = False
 
     @property
     def converged(self):
+        """The TPBVP (smoothed law) converged (the continuation's own flag; see ``success``)."""
         return self.solution.converged
 
     @property
-    def success(self):
-        return self.solution.converged
+    def tpbvp_success(self) -> bool:
+        """The TPBVP continuation converged to its tolerance (the smoothed law of Eqs. 36-37)."""
+        return bool(self.solution.converged)
+
+    @property
+    def onoff_success(self) -> bool | None:
+        """The flown on-off law meets its targets (1 cm, 1e-5 m/s, 1 mg); False if the polish was run and
+        failed or missed them; None if it was not run (q below SINGULAR_MIN_Q or ``polish=False``)."""
+        if not self.onoff_attempted:
+            return None
+        return bool(self.onoff is not None and self.onoff.success)
+
+    @property
+    def success(self) -> bool:
+        """TPBVP converged and, when the on-off polish was run, the flown law meets its targets."""
+        return self.tpbvp_success and self.onoff_success is not False
+
+    @property
+    def flown_final_states(self) -> np.ndarray:
+        """(N, 7) end states of the law that is flown: the polished on-off law when it met its targets,
+        else the smoothed law (m, m/s, kg)."""
+        return self.onoff.final_states if self.onoff_success else self.final_states
+
+    @property
+    def flown_propellant_kg(self) -> tuple:
+        """Per module, m_k(t_i) - m_k(t_f) of the law that is flown (kg)."""
+        m0 = self.solution.problem.initial_states[:, 6]
+        return tuple(float(v) for v in m0 - self.flown_final_states[:, 6])
 
     @property
     def message(self):
         return self.solution.message
 
     def to_json(self) -> dict:
-        """``{"scenario", "converged", "q_final", "iterations", "solve_s", "boundary_residual",
-        "propellant_kg", "final_mass_kg", "metrics": {"dr_m", "dv_mps", "dm_kg"}, "thrust_arcs_s",
-        "disposal_arcs_s", "a_final_m"}``; boundary_residual is the max-norm of the canonical
+        """``{"scenario", "success", "tpbvp_success", "converged", "q_final", "iterations", "solve_s",
+        "boundary_residual", "propellant_kg", "final_mass_kg", "metrics": {"dr_m", "dv_mps", "dm_kg"},
+        "thrust_arcs_s", "disposal_arcs_s", "a_final_m"}``; boundary_residual is the max-norm of the canonical
         shooting residual (see :mod:`relorb.cluster.shooting`)."""
         s = self.solution
         return {
             "scenario": self.scenario,
+            "success": bool(self.success),
+            "tpbvp_success": bool(self.tpbvp_success),
             "converged": bool(s.converged),
             "q_final": float(s.q),
             "iterations": int(s.iterations),
@@ -237,8 +273,9 @@ class EstablishmentResult:
     def _onoff_json(self) -> dict:
         """The keys of the flown on-off law (issue 11): ``onoff_residual_m``, ``onoff_residual_mps`` (largest
         Eq. 19 miss over k = 2..N), ``onoff_mass_spread_kg`` (Eq. 20 miss), ``onoff_propellant_kg``,
-        ``onoff_success`` (targets 1 cm, 1e-5 m/s, 1 mg met), ``onoff_message``, ``degenerate``,
-        ``singular_modules`` (1-based) and ``command_profile``; null when the polish did not run or failed."""
+        ``onoff_success`` (targets 1 cm, 1e-5 m/s, 1 mg met; false when the polish failed, null when it did
+        not run), ``onoff_message``, ``degenerate``, ``singular_modules`` (1-based) and ``command_profile``;
+        the others null when the polish did not run or failed."""
         o = self.onoff
         sing = (
             [k + 1 for k, f in enumerate(self.singular_fraction) if f > SINGULAR_FRACTION]
@@ -252,7 +289,7 @@ class EstablishmentResult:
             "onoff_propellant_kg": None
             if o is None
             else [float(v) for v in self.solution.problem.initial_states[:, 6] - o.final_states[:, 6]],
-            "onoff_success": None if o is None else bool(o.success),
+            "onoff_success": self.onoff_success,
             "onoff_message": self.onoff_message,
             "degenerate": self.degenerate,
             "singular_modules": sing,
@@ -295,7 +332,7 @@ def summarize(
     onoff = tuple(min(crisp(tr.sigma[k]), crisp(tr.gamma[k])) for k in range(n))
     sing = tuple(1.0 - min(crisp(tr.sigma[k]), crisp(tr.gamma[k])) for k in range(n))
     degenerate = bool(max(sing) > SINGULAR_FRACTION) if sol.q >= SINGULAR_MIN_Q else None
-    pol, pol_msg, profile = None, "not run", ()
+    pol, pol_msg, profile, attempted = None, "not run", (), False
     if polish and sol.q < SINGULAR_MIN_Q:
         pol_msg = (
             f"not run: q = {sol.q:g} < {SINGULAR_MIN_Q:g}, the smoothed law is too far from on-off to "
@@ -305,6 +342,7 @@ def summarize(
         from .onoff import command_profile, polish_onoff
 
         singular = tuple(k for k in range(n) if sing[k] > SINGULAR_FRACTION) if degenerate else ()
+        attempted = True
         try:
             pol = polish_onoff(p, sol.z[: 7 * n].reshape(n, 7), q=sol.q, singular=singular)
             pol_msg = pol.message + (
@@ -332,6 +370,7 @@ def summarize(
         onoff=pol,
         onoff_message=pol_msg,
         command_profile=profile,
+        onoff_attempted=attempted,
     )
 
 

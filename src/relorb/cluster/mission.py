@@ -404,6 +404,8 @@ def _establishment_record(est, t0_tt, idx, scn: ClusterScenario, states0, utc):
         dv.append(float(np.trapezoid(tr.sigma[k] * T_k / m, tr.t)))
         thrust_prop.append(float(np.trapezoid(tr.sigma[k] * C_k / c, tr.t)))
     doc = est.to_json()
+    o = est.onoff if est.onoff_success else None
+    msg = est.message if est.onoff_success is not False else f"{est.message}; {est.onoff_message}"
     return {
         "kind": "establishment",
         "index": idx,
@@ -411,21 +413,34 @@ def _establishment_record(est, t0_tt, idx, scn: ClusterScenario, states0, utc):
         "t1_tt_s": t0_tt + p.t_f,
         "start_epoch_utc": utc(t0_tt),
         "end_epoch_utc": utc(t0_tt + p.t_f),
-        "converged": bool(est.converged),
-        "message": est.message,
+        # converged: the TPBVP converged AND (when the polish ran) the flown on-off law meets its targets
+        "converged": bool(est.success),
+        "tpbvp_converged": bool(est.tpbvp_success),
+        "onoff_success": est.onoff_success,
+        "flown": "on-off" if o is not None else "smoothed",
+        "message": msg,
         "residual": float(est.solution.boundary_residual),
+        "onoff_residual_m": doc["onoff_residual_m"],
+        "onoff_residual_mps": doc["onoff_residual_mps"],
+        "onoff_mass_spread_kg": doc["onoff_mass_spread_kg"],
         "q_final": float(est.solution.q),
-        "propellant_kg": [float(x) for x in est.propellant_kg],
+        # the law that is flown (the on-off law when the polish met its targets)
+        "propellant_kg": [float(x) for x in est.flown_propellant_kg],
+        "smoothed_propellant_kg": [float(x) for x in est.propellant_kg],
         "thrust_propellant_kg": thrust_prop,
         "dv_mps": dv,
-        "thrust_arcs_s": doc["thrust_arcs_s"],
-        "disposal_arcs_s": doc["disposal_arcs_s"],
+        "thrust_arcs_s": (
+            [[list(a) for a in m] for m in o.sigma_arcs_s] if o is not None else doc["thrust_arcs_s"]
+        ),
+        "disposal_arcs_s": (
+            [[list(a) for a in m] for m in o.gamma_arcs_s] if o is not None else doc["disposal_arcs_s"]
+        ),
         "metrics": doc["metrics"],
         "solve_s": float(est.solution.solve_s),
         "iterations": doc["iterations"],
         "from_cache": bool(est.from_cache),
         "start_states": np.asarray(states0).tolist(),
-        "end_states": np.asarray(est.final_states).tolist(),
+        "end_states": np.asarray(est.flown_final_states).tolist(),
     }
 
 
@@ -524,7 +539,7 @@ def run_mission(
             ),
         )
 
-    est_s = sum(s.get("solve_s", 0.0) for s in segments if s["kind"] == "establishment")
+    est_s = sum(s.get("wall_s", 0.0) for s in segments if s["kind"] == "establishment")
     coast_s = sum(s.get("compute_s", 0.0) for s in segments if s["kind"] == "coast")
 
     def save(rec, smp=None):
@@ -581,7 +596,8 @@ def run_mission(
                 # the TPBVP's own cache (RELORB_CACHE_DIR) resumes an interrupted continuation
                 est = (establish_fn or (lambda s: establish(s, verbose=verbose)))(scn_k)
                 rec = _establishment_record(est, t, len(segments), scn_k, states, utc)
-                rec["end_states"] = _rotate_states(R_k.T, est.final_states).tolist()  # back to GCRF
+                rec["end_states"] = _rotate_states(R_k.T, est.flown_final_states).tolist()  # back to GCRF
+                failed = not rec["converged"]
             except ConvergenceError as exc:
                 rec = {
                     "kind": "establishment",
@@ -591,6 +607,9 @@ def run_mission(
                     "start_epoch_utc": utc(t),
                     "end_epoch_utc": utc(t),
                     "converged": False,
+                    "tpbvp_converged": False,
+                    "onoff_success": None,
+                    "flown": None,
                     "message": str(exc),
                     "residual": None,
                     "propellant_kg": [0.0] * n,
@@ -599,8 +618,9 @@ def run_mission(
                     "end_states": states.tolist(),
                 }
                 failed = True
-            est_s += rec["solve_s"] if rec.get("from_cache") is False or not rec["converged"] else 0.0
+            # the whole establishment (TPBVP continuation + on-off polish + sampling), wall clock
             rec["wall_s"] = _time.perf_counter() - w
+            est_s += rec["wall_s"]
             save(rec)
             if failed:
                 break
@@ -713,7 +733,13 @@ def run_mission(
                     "end_epoch_utc",
                     "propellant_kg",
                     "converged",
+                    "tpbvp_converged",
+                    "onoff_success",
+                    "flown",
                     "residual",
+                    "onoff_residual_m",
+                    "onoff_residual_mps",
+                    "onoff_mass_spread_kg",
                     "message",
                     "dv_mps",
                     "thrust_arcs_s",
