@@ -128,6 +128,10 @@ def test_resume_after_a_kill_gives_the_same_result(tmp_path, mission_cache):
         "0000.json",
         "0001.json",
     ]
+    # the report reads finished runs only: a killed run (no result.json) is not one
+    from relorb.cluster.mission import finished_result, mission_config
+
+    assert finished_result(tmp_path / "killed", scn, mission_config(scn)) is None
     resumed = run_mission(scn, tmp_path / "killed", resume=True, verbose=False, establish_fn=fresh)
     assert resumed.resumed_segments == 2
     assert _comparable(resumed.to_json()) == _comparable(full.to_json())
@@ -143,8 +147,14 @@ def test_resume_after_a_kill_gives_the_same_result(tmp_path, mission_cache):
         "fig7_mission.png",
     ):
         assert (tmp_path / "killed" / f).is_file(), f
+    doc = finished_result(tmp_path / "killed", scn, mission_config(scn))
+    assert doc is not None and doc["segments"] == 4 and doc["success"]
+    assert finished_result(tmp_path / "killed", scn, mission_config(scn, elements="mean")) is None
+    # every establishment of the record says how it was flown and whether the flown law met its targets
+    e0 = resumed.establishments[0]
+    assert e0["converged"] == (e0["tpbvp_converged"] and e0["onoff_success"] is not False)
+    assert e0["flown"] in ("on-off", "smoothed")
     # resuming with other options is refused
-    from relorb.cluster.mission import mission_config
     from relorb.errors import InvalidInputError
 
     with pytest.raises(InvalidInputError, match="another mission"):

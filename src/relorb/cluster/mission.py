@@ -311,6 +311,38 @@ def _mission_key(scn_text: str, cfg: MissionConfig) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
+def mission_key(name_or_path, cfg: MissionConfig) -> str:
+    """The hash that ``DIR/mission.json`` holds: the scenario file's content and the mission options (a
+    resumed run, or a reader of finished results, checks it)."""
+    from ..scenarios import load_scenario
+
+    sf = load_scenario(name_or_path, kind="cluster")
+    return _mission_key(json.dumps(sf.data, sort_keys=True, default=str), cfg)
+
+
+def finished_result(out_dir, name_or_path, cfg: MissionConfig):
+    """The ``result.json`` of a finished run of this mission in ``out_dir`` (same scenario file and options:
+    the hash of ``mission.json``; every segment file it counts present), or None.
+
+    A run is finished when its loop ended: the end of the mission, a failed establishment or
+    ``max_establishments`` (a killed run writes no ``result.json``; a stale one from an earlier run with
+    another segment count is refused)."""
+    root = Path(out_dir)
+    try:
+        man = json.loads((root / "mission.json").read_text())
+        doc = json.loads((root / "result.json").read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(man, dict) or not isinstance(doc, dict):
+        return None
+    if man.get("key") != mission_key(name_or_path, cfg):
+        return None
+    nseg = len(list((root / "segments").glob("[0-9][0-9][0-9][0-9].json")))
+    if doc.get("segments") != nseg or doc.get("message") == "mission not completed":
+        return None
+    return doc
+
+
 class KillAfterSegment(Exception):
     """Raised by the ``RELORB_MISSION_KILL_AFTER`` hook (tests: a run killed between segments)."""
 
@@ -465,7 +497,6 @@ def run_mission(
     ``establish_fn(scn) -> EstablishmentResult`` replaces :func:`establish` (tests)."""
     from ..dynamics.hifi_propagate import Satellite, propagate_hifi
     from ..dynamics.timescales import tt_seconds_from_utc, utc_from_tt_seconds
-    from ..scenarios import load_scenario
     from .establish import establish
 
     wall0 = _time.perf_counter()
@@ -475,8 +506,7 @@ def run_mission(
         cfg = replace(cfg, years=float(years))
     if stop_after_segments is None and os.environ.get("RELORB_MISSION_KILL_AFTER"):
         stop_after_segments = int(os.environ["RELORB_MISSION_KILL_AFTER"])
-    sf = load_scenario(name_or_path, kind="cluster")
-    key = _mission_key(json.dumps(sf.data, sort_keys=True, default=str), cfg)
+    key = mission_key(name_or_path, cfg)
     p0 = scn.problem
     n = p0.n_modules
     prs = pairs_of(n)
@@ -591,7 +621,7 @@ def run_mission(
             )
             if verbose:
                 progress(f"mission: {scn.name}: establishment {n_est + 1} at {utc(t)} UTC")
-            w = _time.perf_counter()
+            w, wc = _time.perf_counter(), _time.process_time()
             try:
                 # the TPBVP's own cache (RELORB_CACHE_DIR) resumes an interrupted continuation
                 est = (establish_fn or (lambda s: establish(s, verbose=verbose)))(scn_k)
@@ -620,6 +650,7 @@ def run_mission(
                 failed = True
             # the whole establishment (TPBVP continuation + on-off polish + sampling), wall clock
             rec["wall_s"] = _time.perf_counter() - w
+            rec["cpu_s"] = _time.process_time() - wc
             est_s += rec["wall_s"]
             save(rec)
             if failed:
@@ -642,7 +673,7 @@ def run_mission(
             )
             for k in range(n)
         ]
-        w = _time.perf_counter()
+        w, wc = _time.perf_counter(), _time.process_time()
         ep = utc(t)
         # the arc runs from the exact TT t: the UTC string has ms, so pass the offset through days
         t_ep = tt_seconds_from_utc(ep)
@@ -696,6 +727,7 @@ def run_mission(
             "violation": viol,
             "steps": int(res.steps),
             "compute_s": _time.perf_counter() - w,
+            "cpu_s": _time.process_time() - wc,
             "eclipse_crossings": [int(c) for c in res.eclipse_crossings],
             "start_states": states.tolist(),
             "end_states": end_states.tolist(),
@@ -764,7 +796,14 @@ def run_mission(
         elements=cfg.elements,
         out_dir=str(root) if root else None,
         resumed_segments=resumed,
-        extra={"epoch_utc": cfg.epoch_utc, "force_model": cfg.forces, "tol": cfg.tol},
+        extra={
+            "epoch_utc": cfg.epoch_utc,
+            "force_model": cfg.forces,
+            "tol": cfg.tol,
+            # process CPU seconds (this process, all threads) of the segments, whichever run computed them
+            "establish_cpu_s": sum(s.get("cpu_s", 0.0) for s in est_recs),
+            "coast_cpu_s": sum(s.get("cpu_s", 0.0) for s in coasts),
+        },
     )
     if root is not None:
         write_outputs(result, root, samples, names, scn, mu)
@@ -1033,7 +1072,9 @@ __all__ = [
     "distance_crossings",
     "element_crossings",
     "elements_aei",
+    "finished_result",
     "mission_config",
+    "mission_key",
     "plot_fig7",
     "run_mission",
 ]

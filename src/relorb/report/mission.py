@@ -3,18 +3,27 @@
 establishment maneuver, consuming approximately 60 grams of propellant per module", the bounds of Eqs. 1-2
 never exceeded in 3 years).
 
-Runs (each a 3-year mission of the Table 2 cluster, checkpointed in ``out_dir/mission/<label>`` and resumed
-from there, so an interrupted ``relorb reproduce`` continues where it stopped):
+Runs (the Table 2 cluster, 3 years each in the scenarios):
 
-| label            | scenario                     | drag                         | epoch      |
-|------------------|------------------------------|------------------------------|------------|
-| ussa76-2023      | mazal2014-mission            | USSA76 (static, the seed's)  | 2023-06-01 |
-| ussa76-2018      | mazal2014-mission            | USSA76                       | 2018-06-01 |
-| msis-max-2023    | mazal2014-mission-msis-max   | NRLMSISE-00, observed space weather (solar max) | 2023-06-01 |
-| msis-min-2018    | mazal2014-mission-msis-min   | NRLMSISE-00 (solar min)      | 2018-06-01 |
+| label             | scenario                     | drag                                            | epoch      | Eq. 19 terminal model |
+|-------------------|------------------------------|-------------------------------------------------|------------|-----------------------|
+| ussa76-2023       | mazal2014-mission            | USSA76 (static, the seed's)                     | 2023-06-01 | paper                 |
+| ussa76-2023-j2    | mazal2014-mission-j2         | USSA76                                          | 2023-06-01 | J2 in the time shift  |
+| msis-max-2023     | mazal2014-mission-msis-max   | NRLMSISE-00, observed space weather (solar max) | 2023-06-01 | paper                 |
+| msis-min-2018     | mazal2014-mission-msis-min   | NRLMSISE-00, observed space weather (solar min) | 2018-06-01 | paper                 |
 
-Terminal model: the paper's Eq. 19 only. The J2-consistent terminal constraint (``relative_model = "j2"``)
-of issue 11 is being built in another branch and is not in this one; when it lands, add the rows with it.
+A 3-year run costs ~10 CPU min (more when it re-establishes), so the report does not fly them itself.
+For each run it takes, in this order:
+
+1. a *finished* run of the same mission (same scenario file and options: the hash in ``mission.json``)
+   in ``$RELORB_MISSION_RESULTS/<label>`` (e.g. the ``--out`` directories of ``relorb cluster mission``)
+   or in ``out_dir/mission/<label>`` (an earlier report);
+2. otherwise it flies the run for :data:`SHORT_DAYS` days only (checkpointed in ``out_dir/mission/<label>``,
+   resumed from there) and says so in the text; the 3-year numbers measured on this project's machine are
+   then shown from :data:`RECORDED` (``mission_recorded.json`` beside this module, with the commit and date
+   of the runs), labelled as a record, not as this report's result.
+
+``RELORB_MISSION_YEARS`` (or ``years``) forces the length of every run (flown here, resumed).
 
 | quantity | unit |
 |----------|------|
@@ -24,23 +33,82 @@ of issue 11 is being built in another branch and is not in this one; when it lan
 
 from __future__ import annotations
 
+import json
 import os
+import shutil
+from dataclasses import replace
 from pathlib import Path
 
 from .core import Section, markdown_table, progress
 
+#: (label, scenario, drag, terminal model); the epoch is the scenario's ``mission.epoch_utc``
 RUNS = (
-    ("ussa76-2023", "mazal2014-mission", None),
-    ("ussa76-2018", "mazal2014-mission", "2018-06-01T00:00:00"),
-    ("msis-max-2023", "mazal2014-mission-msis-max", None),
-    ("msis-min-2018", "mazal2014-mission-msis-min", None),
+    ("ussa76-2023", "mazal2014-mission", "USSA76", "paper"),
+    ("ussa76-2023-j2", "mazal2014-mission-j2", "USSA76", "j2"),
+    ("msis-max-2023", "mazal2014-mission-msis-max", "NRLMSISE-00 (solar max)", "paper"),
+    ("msis-min-2018", "mazal2014-mission-msis-min", "NRLMSISE-00 (solar min)", "paper"),
 )
+#: length of a run the report flies itself when no finished run is found [days]
+SHORT_DAYS = 30.0
+#: the recorded 3-year runs (numbers only), shown when the report could not read finished runs
+RECORDED = Path(__file__).with_name("mission_recorded.json")
+
+
+def _row(label, name, drag, model, epoch, doc, source):
+    est = doc["establishments"]
+    return [
+        label,
+        drag,
+        model,
+        epoch[:10],
+        f"{doc['years']:.4g}",
+        source,
+        "yes" if doc["success"] else f"no: {doc['message']}",
+        len(est),
+        sum(1 for e in est if not e["converged"]),
+        len(doc["violations"]),
+        "; ".join(f"{v['epoch_utc'][:10]} {v['bound']} {v['which']}" for v in doc["violations"]) or "-",
+        ", ".join(f"{1e3 * p:.2f}" for p in doc["propellant_kg"]),
+        ", ".join(f"{d / 1e3:.3g}" for d in doc["distance_min_m"]),
+        ", ".join(f"{d / 1e3:.4g}" for d in doc["distance_max_m"]),
+    ]
+
+
+HEADER = [
+    "run",
+    "drag",
+    "Eq. 19",
+    "epoch",
+    "years",
+    "source",
+    "completed",
+    "establishments",
+    "failed",
+    "violations",
+    "violation epochs (bound, which)",
+    "propellant [g/module]",
+    "min distance [km] (12, 13, 23)",
+    "max distance [km] (12, 13, 23)",
+]
+
+
+def _finished(label, name, cfg, out_dir):
+    """(doc, directory) of a finished run of this mission, or (None, None)."""
+    from ..cluster.mission import finished_result
+
+    dirs = []
+    if os.environ.get("RELORB_MISSION_RESULTS"):
+        dirs.append(Path(os.environ["RELORB_MISSION_RESULTS"]) / label)
+    dirs.append(out_dir / "mission" / label)
+    for d in dirs:
+        doc = finished_result(d, name, cfg)
+        if doc is not None:
+            return doc, d
+    return None, None
 
 
 def section(out_dir: Path, years: float | None = None) -> Section:
-    """Fly (or resume) the runs of :data:`RUNS`.
-
-    ``years`` overrides the 3 years (``RELORB_MISSION_YEARS``)."""
+    """Read (or fly short) the runs of :data:`RUNS`; see the module docstring."""
     from ..cluster import parse_cluster_scenario
     from ..cluster.establish import establish
     from ..cluster.mission import design_coast_figure, mission_config, run_mission
@@ -48,41 +116,35 @@ def section(out_dir: Path, years: float | None = None) -> Section:
     out_dir = Path(out_dir)
     if years is None and os.environ.get("RELORB_MISSION_YEARS"):
         years = float(os.environ["RELORB_MISSION_YEARS"])
-    rows, summary, figures = (
-        [],
-        {
-            "seed_claim": {
-                "establishments": 1,
-                "propellant_g_per_module": 60.0,
-                "violations": 0,
-                "years": 3.0,
-            },
-            "runs": {},
-            "terminal_models": ["paper (Eq. 19)"],
-            "note": "relative_model = 'j2' is not in this branch: paper's Eq. 19 only",
-        },
-        [],
-    )
-    for label, name, epoch in RUNS:
-        progress(f"mission: {label}")
-        cfg = mission_config(name, epoch_utc=epoch, years=years)
-        res = run_mission(name, out_dir / "mission" / label, resume=True, cfg=cfg, verbose=True)
-        fig = f"mission/{label}/fig7_mission.png"
-        figures.append(fig)
-        summary["runs"][label] = {k: v for k, v in res.to_json().items() if k not in ("force_model",)}
-        rows.append(
-            [
-                label,
-                name,
-                cfg.epoch_utc[:10],
-                f"{cfg.years:g}",
-                str(res.success),
-                len(res.establishments),
-                len(res.violations),
-                ", ".join(f"{1e3 * p:.1f}" for p in res.propellant_kg),
-                ", ".join(f"{d / 1e3:.1f}" for d in res.distance_max_m),
-            ]
-        )
+    rows, figures, short = [], [], []
+    summary = {
+        "seed_claim": {"establishments": 1, "propellant_g_per_module": 60.0, "violations": 0, "years": 3.0},
+        "runs": {},
+    }
+    for label, name, drag, model in RUNS:
+        cfg = mission_config(name, years=years)
+        doc, src = (None, None) if years is not None else _finished(label, name, cfg, out_dir)
+        run_dir = out_dir / "mission" / label
+        if doc is not None:
+            progress(f"mission: {label}: the finished run in {src}")
+            source = "finished run" if src == run_dir else f"finished run ({src})"
+            fig = Path(src) / "fig7_mission.png"
+            if src != run_dir and fig.is_file():
+                run_dir.mkdir(parents=True, exist_ok=True)
+                shutil.copyfile(fig, run_dir / "fig7_mission.png")
+        else:
+            if years is None:
+                cfg = replace(cfg, years=SHORT_DAYS / 365.25)
+                short.append(label)
+            progress(f"mission: {label}: flying {cfg.years * 365.25:.4g} days")
+            res = run_mission(name, run_dir, resume=True, cfg=cfg, verbose=True)
+            doc = res.to_json()
+            source = "flown here"
+        doc = {k: v for k, v in doc.items() if k not in ("force_model",)}
+        summary["runs"][label] = {**doc, "source": source, "drag": drag, "terminal_model": model}
+        rows.append(_row(label, name, drag, model, cfg.epoch_utc, doc, source))
+        if (run_dir / "fig7_mission.png").is_file():
+            figures.append(f"mission/{label}/fig7_mission.png")
     scn = parse_cluster_scenario("mazal2014-mission")
     est = establish(scn, verbose=False)
     design_coast_figure(out_dir / "mission" / "fig7_design_30d.png", scn, est, 30.0)
@@ -90,24 +152,33 @@ def section(out_dir: Path, years: float | None = None) -> Section:
     md = [
         "Seed 001 Sec. VI.A claims one establishment of ~60 g per module and no violation of Eqs. 1-2 in 3 "
         "years under the coasting model (Fig. 7). Ours (Eq. 2 on osculating elements, as Sec. II says; the "
-        "paper's terminal constraint Eq. 19 only):",
+        "on-off law flown as polished, `relorb cluster mission`; a failed establishment ends a run and is "
+        "counted in 'failed'):",
         "",
-        markdown_table(
-            [
-                "run",
-                "scenario",
-                "epoch",
-                "years",
-                "completed",
-                "establishments",
-                "violations",
-                "propellant [g/module]",
-                "max distance [km] (12, 13, 23)",
-            ],
-            rows,
-        ),
+        markdown_table(HEADER, rows),
         "",
     ]
+    if short:
+        md += [
+            f"**Not the 3-year mission:** {', '.join(short)} were flown here for {SHORT_DAYS:g} days only "
+            "(no finished 3-year run of the same scenario and options was found in "
+            "`$RELORB_MISSION_RESULTS/<run>` or in this report's `mission/<run>`; a 3-year run is ~10 CPU "
+            "min: `relorb cluster mission SCENARIO --out DIR/<run>`, then `RELORB_MISSION_RESULTS=DIR`).",
+            "",
+        ]
+        rec = _recorded()
+        if rec is not None:
+            summary["recorded"] = rec
+            md += [
+                f"Recorded 3-year runs ({rec['note']}; numbers only, not recomputed by this report):",
+                "",
+                markdown_table(HEADER, [r["row"] for r in rec["runs"]]),
+                "",
+            ]
+    summary["short_runs"] = short
+    summary["headline"] = "; ".join(
+        f"{r[0]}: {r[7]} establishment(s), {r[9]} violation(s), {r[11]} g ({r[4]} yr, {r[5]})" for r in rows
+    )
     md += [f"![{f}]({f})" for f in figures]
     return Section(
         key="mission",
@@ -116,3 +187,17 @@ def section(out_dir: Path, years: float | None = None) -> Section:
         summary=summary,
         figures=tuple(figures),
     )
+
+
+def _recorded():
+    """The recorded 3-year runs (:data:`RECORDED`) or None if the file is absent or unreadable."""
+    try:
+        rec = json.loads(RECORDED.read_text(encoding="utf-8"))
+        if not isinstance(rec, dict) or not isinstance(rec.get("runs"), list):
+            return None
+        for r in rec["runs"]:
+            args = (r["label"], r["scenario"], r["drag"], r["terminal_model"], r["epoch_utc"], r["result"])
+            r["row"] = _row(*args, "recorded")
+        return rec
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
