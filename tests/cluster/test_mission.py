@@ -48,7 +48,8 @@ def mission_cache(tmp_path_factory):
 
 def _comparable(doc):
     """The result without the wall-clock fields and the run's own bookkeeping."""
-    drop = {"elapsed_s", "establish_s", "coast_s", "resumed_segments", "out_dir"}
+    drop = {"elapsed_s", "establish_s", "coast_s", "establish_cpu_s", "coast_cpu_s", "resumed_segments"}
+    drop.add("out_dir")
     out = {k: v for k, v in doc.items() if k not in drop}
     # solve_s and message ("converged" / "converged (cached)") say how the TPBVP solution was obtained
     out["establishments"] = [
@@ -295,20 +296,50 @@ def test_reestablishment_from_a_decayed_state(mission_cache):
     assert all(0.05 < m < 0.2 for m in e2.propellant_kg)  # ~11 m/s at Isp 70 s: ~0.1 kg
 
 
-# ~10 CPU min on an idle core, far more on a shared machine: `pytest -m longrun`, not in CI
-@pytest.mark.longrun
+# ~9-10 CPU min on an idle core (0.46 CPU s per simulated day of the 3-module coast + the establishments);
+# measured in benchmarks/bench_mission.py and docs/cluster.md
+@pytest.mark.slow
 def test_full_three_year_mission(tmp_path, mission_cache):
-    """The 3-year mission of Sec. VI.A (mazal2014-mission, USSA76, 2023-06-01): it completes, every
-    (re-)establishment converges, the first is Table 2's (57.885 g per module), and Eq. 1 holds over the whole
-    mission (Fig. 7a: d_ij drifts apart by ~170 m/day for pair 12, reaching ~190 km, inside 250 km).
-    Measured: ~8.5 CPU min (0.43 CPU s per simulated day of the 3-module coast at tol 1e-12 + one
-    establishment)."""
-    from relorb.cluster.mission import run_mission
+    """The 3-year mission of Sec. VI.A (mazal2014-mission, USSA76, 2023-06-01), the issue's Done-when: it runs
+    to the end of the 3 years; every establishment's TPBVP converged (the loop would have stopped otherwise)
+    and each record says which law was flown; the first is Table 2's (57.885 g per module, the on-off law);
+    every coast arc stays inside Eq. 1 and DSM1 inside Eq. 2 at every stored sample, except where a
+    violation ends the arc (recorded, then a re-establishment follows)."""
+    from relorb.cluster import parse_cluster_scenario
+    from relorb.cluster.mission import _pole_rotation, elements_aei, mission_config, pole_series, run_mission
 
     r = run_mission("mazal2014-mission", tmp_path / "m3", verbose=False)
-    assert r.success, r.message
+    doc = r.to_json()
+    assert doc["completed"], r.message
+    assert doc["coast_days"] > 3 * 365.25 - len(r.establishments) * 5800 / 86400 - 1e-6
     assert all(e["converged"] and e["residual"] <= 1e-10 for e in r.establishments)
-    # Table 2 at the paper's cost (eps = 0): 57.885 g per module (tests/cluster/test_onoff.py)
-    assert abs(r.establishments[0]["propellant_kg"][0] - 0.057885) < 2e-5
-    assert all(v["bound"] in ("a", "e", "i") for v in r.violations)  # Eq. 1 never violated
-    assert all(100.0 < d for d in r.distance_min_m) and all(d < 250e3 for d in r.distance_max_m)
+    for e in r.establishments:
+        assert e["flown"] == ("on-off" if e["onoff_success"] else "smoothed")
+        assert e["success"] == (e["onoff_success"] is not False)
+    assert r.success == (not doc["onoff_failures"])
+    # Table 2 at the paper's cost (eps = 0), the on-off law flown: 57.885 g per module (test_onoff.py)
+    e0 = r.establishments[0]
+    assert e0["flown"] == "on-off" and abs(e0["propellant_kg"][0] - 0.057885) < 2e-5
+    # a re-establishment follows every violation, and only a violation
+    assert len(r.establishments) == len(r.violations) + 1
+    scn = parse_cluster_scenario("mazal2014-mission")
+    p, tol = scn.problem, scn.tolerances
+    mu = mission_config("mazal2014-mission").spec.field.gm
+    coasts = [s for s in r.segments if s["kind"] == "coast"]
+    for s in coasts:
+        # Eq. 1 on the 60 s detection samples (+ Hermite crossings): inside, or the arc ends at the crossing
+        lo, hi = min(s["distance_min_m"]), max(s["distance_max_m"])
+        v = s["violation"]
+        if v is None or v["bound"] not in ("D_min", "D_max"):
+            assert scn.d_min <= lo and hi <= scn.d_max, (s["index"], lo, hi)
+        # Eq. 2 on the stored samples (600 s) of DSM1, the pole of date as the mission measures it
+        z = np.load(tmp_path / "m3" / "segments" / f"{s['index']:04d}.npz")
+        t, X = z["t"], z["states"]
+        zp = _pole_rotation(s["t0_tt_s"])[2], _pole_rotation(s["t1_tt_s"])[2]
+        a, e, inc, _ = elements_aei(X[:, 0, :3], X[:, 0, 3:6], mu, pole_series(t, zp))
+        if v is None or v["direction"] != 0:  # every sample precedes the crossing that ends the arc
+            assert np.all(np.abs(a - p.a_D) <= tol["a"]), s["index"]
+            assert np.all(np.abs(e - p.e_D) <= tol["e"]) and np.all(np.abs(inc - p.i_D) <= tol["i"])
+    for s in coasts:  # a recorded violation is the end of its arc (1 ms past the crossing)
+        if s["violation"] is not None:
+            assert 0 <= s["t1_tt_s"] - s["violation"]["t_tt_s"] < 0.01

@@ -8,6 +8,12 @@ re-establish, coast again, until the end of the mission (Sec. II, Sec. VI.A, Fig
   the linearised minimum-energy guess + smoothing continuation of :mod:`relorb.cluster.continuation`.
   A solve that fails is written in the record (``converged: false`` with the message) and ends the
   mission loop (``success`` False): nothing is flown after a maneuver that was not found.
+  **The law flown**: the on-off law of the switching-time polish (:mod:`relorb.cluster.onoff`) when it
+  meets its targets (1 cm, 1e-5 m/s, 1 mg); when the polish fails or misses them (seen on
+  re-establishments where a module is singular in both sigma and gamma) the converged smoothed law of
+  the TPBVP is flown instead (a throttled thrust, exact in the design model), the record says so
+  (``success: false``, ``onoff_success: false``, ``flown: "smoothed"``), the loop goes on, and the
+  mission's ``success`` is False (``completed`` True, ``onoff_failures`` lists them).
 * **Coast**: the *coasting model* of Sec. VI.A, a :class:`~relorb.dynamics.force_spec.ForceSpec`
   (``[coast] forces``), all modules together in :func:`relorb.dynamics.hifi_propagate.propagate_hifi`,
   in GCRF with TT as the time variable, cut into arcs of ``chunk_days`` (each arc a checkpoint).
@@ -445,8 +451,10 @@ def _establishment_record(est, t0_tt, idx, scn: ClusterScenario, states0, utc):
         "t1_tt_s": t0_tt + p.t_f,
         "start_epoch_utc": utc(t0_tt),
         "end_epoch_utc": utc(t0_tt + p.t_f),
-        # converged: the TPBVP converged AND (when the polish ran) the flown on-off law meets its targets
-        "converged": bool(est.success),
+        # converged: the TPBVP converged (a maneuver was found: the loop goes on); success: and the flown
+        # on-off law met its targets when the polish ran (else the smoothed law is flown, "flown": "smoothed")
+        "converged": bool(est.tpbvp_success),
+        "success": bool(est.success),
         "tpbvp_converged": bool(est.tpbvp_success),
         "onoff_success": est.onoff_success,
         "flown": "on-off" if o is not None else "smoothed",
@@ -637,6 +645,7 @@ def run_mission(
                     "start_epoch_utc": utc(t),
                     "end_epoch_utc": utc(t),
                     "converged": False,
+                    "success": False,
                     "tpbvp_converged": False,
                     "onoff_success": None,
                     "flown": None,
@@ -745,7 +754,11 @@ def run_mission(
     dmax = np.max([s["distance_max_m"] for s in coasts], axis=0).tolist() if coasts else []
     failed = any(not s["converged"] for s in est_recs)
     reached = t >= t_end - 1e-6
-    ok = reached and not failed and stopped is None
+    # establishments whose TPBVP converged but whose on-off polish failed or missed its targets: the
+    # smoothed law was flown (a throttled thrust), recorded, and the mission is not a success
+    smoothed = [i + 1 for i, s in enumerate(est_recs) if s["converged"] and not s.get("success", True)]
+    completed = reached and not failed and stopped is None
+    ok = completed and not smoothed
     msg = (
         "mission completed"
         if ok
@@ -753,6 +766,11 @@ def run_mission(
         if failed
         else stopped or "mission not completed"
     )
+    if completed and smoothed:
+        msg = (
+            f"mission completed, but the on-off polish of establishment(s) {smoothed} failed or missed its "
+            "targets: the smoothed (throttled) law of the converged TPBVP was flown there"
+        )
     final_states = np.array(segments[-1]["end_states"]) if segments else np.array(p0.initial_states)
     result = MissionResult(
         scenario=scn.name,
@@ -765,6 +783,7 @@ def run_mission(
                     "end_epoch_utc",
                     "propellant_kg",
                     "converged",
+                    "success",
                     "tpbvp_converged",
                     "onoff_success",
                     "flown",
@@ -802,6 +821,8 @@ def run_mission(
             "tol": cfg.tol,
             # process CPU seconds (this process, all threads) of the segments, whichever run computed them
             "establish_cpu_s": sum(s.get("cpu_s", 0.0) for s in est_recs),
+            "completed": completed,
+            "onoff_failures": smoothed,
             "coast_cpu_s": sum(s.get("cpu_s", 0.0) for s in coasts),
         },
     )
