@@ -87,6 +87,7 @@ class MissionConfig:
     | elements        | "osculating" or "mean" (Eq. 2 check, see the module doc)     |      |
     | cr, srp_area_m2 | SRP coefficient and area of every module (seed: none given)  | -, m^2 |
     | max_establishments | the loop stops (success False) after this many            |      |
+    | reestablish_t_f_s | duration of a re-establishment (None: the maneuver's t_f)  | s    |
     """
 
     years: float
@@ -100,6 +101,7 @@ class MissionConfig:
     cr: float = 1.3
     srp_area_m2: float = 0.11
     max_establishments: int = 50
+    reestablish_t_f_s: float | None = None
 
 
 def _forces_spec(forces: dict, epoch_utc: str, source: str):
@@ -171,7 +173,17 @@ def mission_config(
         cr=float(co.get("cr", 1.3)),
         srp_area_m2=float(co.get("srp_area_m2", sf.data["drag"]["area_m2"])),
         max_establishments=int(ms.get("max_establishments", 50)),
+        reestablish_t_f_s=_reest_tf(ms.get("reestablish_t_f_s"), src),
     )
+
+
+def _reest_tf(v, src):
+    """``[mission] reestablish_t_f_s``: None or a positive duration [s]."""
+    if v is None:
+        return None
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not (0 < float(v) < 30 * SECONDS_PER_DAY):
+        raise ScenarioError(f"{src}: key 'mission.reestablish_t_f_s' must be a duration in (0, 30 days) s")
+    return float(v)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -310,6 +322,8 @@ def _mission_key(scn_text: str, cfg: MissionConfig) -> str:
             "cr": cfg.cr,
             "srp": cfg.srp_area_m2,
             "max_est": cfg.max_establishments,
+            # only when set: the checkpoints of runs from before the key existed stay valid
+            **({"reest_tf": cfg.reestablish_t_f_s} if cfg.reestablish_t_f_s is not None else {}),
         },
         sort_keys=True,
         default=str,
@@ -625,7 +639,10 @@ def run_mission(
             scn_k = (
                 scn
                 if n_est == 0
-                else replace(scn, problem=p0.with_initial_states(_rotate_states(R_k, states)))
+                else replace(
+                    scn,
+                    problem=p0.with_initial_states(_rotate_states(R_k, states), t_f=cfg.reestablish_t_f_s),
+                )
             )
             if verbose:
                 progress(f"mission: {scn.name}: establishment {n_est + 1} at {utc(t)} UTC")
