@@ -20,8 +20,8 @@ For each run it takes, in this order:
    or in ``out_dir/mission/<label>`` (an earlier report);
 2. otherwise it flies the run for :data:`SHORT_DAYS` days only (checkpointed in ``out_dir/mission/<label>``,
    resumed from there) and says so in the text; the 3-year numbers measured on this project's machine are
-   then shown from :data:`RECORDED` (``mission_recorded.json`` beside this module, with the commit and date
-   of the runs), labelled as a record, not as this report's result.
+   then shown from :mod:`relorb.report.mission_recorded` (numbers only, with the commit and date of the
+   runs), labelled as a record, not as this report's result.
 
 ``RELORB_MISSION_YEARS`` (or ``years``) forces the length of every run (flown here, resumed).
 
@@ -33,7 +33,6 @@ For each run it takes, in this order:
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 from dataclasses import replace
@@ -50,8 +49,6 @@ RUNS = (
 )
 #: length of a run the report flies itself when no finished run is found [days]
 SHORT_DAYS = 30.0
-#: the recorded 3-year runs (numbers only), shown when the report could not read finished runs
-RECORDED = Path(__file__).with_name("mission_recorded.json")
 
 
 def _row(label, name, drag, model, epoch, doc, source):
@@ -190,14 +187,16 @@ def section(out_dir: Path, years: float | None = None) -> Section:
 
 
 def _recorded():
-    """The recorded 3-year runs (:data:`RECORDED`) or None if the file is absent or unreadable."""
+    """The recorded 3-year runs (:data:`relorb.report.mission_recorded.RECORDED`, a copy) or None."""
+    import copy
+
     try:
-        rec = json.loads(RECORDED.read_text(encoding="utf-8"))
-        if not isinstance(rec, dict) or not isinstance(rec.get("runs"), list):
-            return None
+        from .mission_recorded import RECORDED
+
+        rec = copy.deepcopy(RECORDED)
         for r in rec["runs"]:
             args = (r["label"], r["scenario"], r["drag"], r["terminal_model"], r["epoch_utc"], r["result"])
             r["row"] = _row(*args, "recorded")
         return rec
-    except (OSError, ValueError, KeyError, TypeError):
+    except (ImportError, KeyError, TypeError, ValueError):
         return None

@@ -406,6 +406,7 @@ CLUSTER = Table(
                 "elements": Str(("osculating", "mean")),
                 "oem_sample_s": Num(60.0, 86400.0),
                 "max_establishments": Num(1, 10_000, integer=True),
+                "reestablish_t_f_s": Num(60.0, 30 * 86400.0),
             }
         ),
         "closed_loop": Table(
