@@ -58,11 +58,12 @@ def _row(label, name, drag, model, epoch, doc, source):
         drag,
         model,
         epoch[:10],
-        f"{doc['years']:.4g}",
+        f"{doc['years']:.4g} ({doc['coast_days'] / 365.25:.3f})",
         source,
         "yes" if doc["success"] else f"no: {doc['message']}",
         len(est),
         sum(1 for e in est if not e["converged"]),
+        sum(1 for e in est if e["converged"] and e.get("flown") == "smoothed"),
         len(doc["violations"]),
         "; ".join(f"{v['epoch_utc'][:10]} {v['bound']} {v['which']}" for v in doc["violations"]) or "-",
         ", ".join(f"{1e3 * p:.2f}" for p in doc["propellant_kg"]),
@@ -76,11 +77,12 @@ HEADER = [
     "drag",
     "Eq. 19",
     "epoch",
-    "years",
+    "years (coasted)",
     "source",
     "completed",
     "establishments",
     "failed",
+    "flown smoothed",
     "violations",
     "violation epochs (bound, which)",
     "propellant [g/module]",
@@ -149,8 +151,9 @@ def section(out_dir: Path, years: float | None = None) -> Section:
     md = [
         "Seed 001 Sec. VI.A claims one establishment of ~60 g per module and no violation of Eqs. 1-2 in 3 "
         "years under the coasting model (Fig. 7). Ours (Eq. 2 on osculating elements, as Sec. II says; the "
-        "on-off law flown as polished, `relorb cluster mission`; a failed establishment ends a run and is "
-        "counted in 'failed'):",
+        "on-off law flown as polished, else the smoothed law ('flown smoothed'); re-establishments from the "
+        "coast's osculating states at the violation, with the same terminal constraints over 3 orbits "
+        "(`mission.reestablish_t_f_s`); a failed establishment ends a run and is counted in 'failed'):",
         "",
         markdown_table(HEADER, rows),
         "",
@@ -174,7 +177,7 @@ def section(out_dir: Path, years: float | None = None) -> Section:
             ]
     summary["short_runs"] = short
     summary["headline"] = "; ".join(
-        f"{r[0]}: {r[7]} establishment(s), {r[9]} violation(s), {r[11]} g ({r[4]} yr, {r[5]})" for r in rows
+        f"{r[0]}: {r[7]} establishment(s), {r[10]} violation(s), {r[12]} g ({r[4]} yr, {r[5]})" for r in rows
     )
     md += [f"![{f}]({f})" for f in figures]
     return Section(
