@@ -148,6 +148,28 @@ def section(out_dir: Path, years: float | None = None) -> Section:
     est = establish(scn, verbose=False)
     design_coast_figure(out_dir / "mission" / "fig7_design_30d.png", scn, est, 30.0)
     figures.append("mission/fig7_design_30d.png")
+    seed_row = ["seed 001 (claim, Sec. VI.A, Fig. 7)", "USSA76", "paper", "-", "3", "the paper", "yes"]
+    seed_row += [1, 0, 0, 0, "-", "~60", "> 0.1 (Eq. 1)", "< 250 (Eq. 1)"]
+    runs = summary["runs"]
+    if "msis-max-2023" in runs and "msis-min-2018" in runs:
+        hi, lo = runs["msis-max-2023"], runs["msis-min-2018"]
+
+        def brief(r):
+            return (
+                f"{len(r['establishments'])} establishment(s), {len(r['violations'])} violation(s) "
+                f"({', '.join(v['epoch_utc'][:10] + ' ' + v['bound'] for v in r['violations']) or 'none'}), "
+                f"{1e3 * max(r['propellant_kg']):.2f} g per module over {r['coast_days'] / 365.25:.3g} yr"
+            )
+
+        summary["solar_activity"] = {"max": brief(hi), "min": brief(lo)}
+        solar = [
+            "Solar activity (NRLMSISE-00, observed space weather): at the cycle-25 maximum (2023-06-01) "
+            f"{brief(hi)}; at the cycle 24/25 minimum (2018-06-01) {brief(lo)}. The static USSA76 of the "
+            "seed sees neither.",
+            "",
+        ]
+    else:
+        solar = []
     md = [
         "Seed 001 Sec. VI.A claims one establishment of ~60 g per module and no violation of Eqs. 1-2 in 3 "
         "years under the coasting model (Fig. 7). Ours (Eq. 2 on osculating elements, as Sec. II says; the "
@@ -155,8 +177,9 @@ def section(out_dir: Path, years: float | None = None) -> Section:
         "coast's osculating states at the violation, with the same terminal constraints over 3 orbits "
         "(`mission.reestablish_t_f_s`); a failed establishment ends a run and is counted in 'failed'):",
         "",
-        markdown_table(HEADER, rows),
+        markdown_table(HEADER, [seed_row] + rows),
         "",
+        *solar,
     ]
     if short:
         md += [
