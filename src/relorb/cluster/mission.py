@@ -8,6 +8,12 @@ re-establish, coast again, until the end of the mission (Sec. II, Sec. VI.A, Fig
   the linearised minimum-energy guess + smoothing continuation of :mod:`relorb.cluster.continuation`.
   A solve that fails is written in the record (``converged: false`` with the message) and ends the
   mission loop (``success`` False): nothing is flown after a maneuver that was not found.
+  **The law flown**: the on-off law of the switching-time polish (:mod:`relorb.cluster.onoff`) when it
+  meets its targets (1 cm, 1e-5 m/s, 1 mg); when the polish fails or misses them (seen on
+  re-establishments where a module is singular in both sigma and gamma) the converged smoothed law of
+  the TPBVP is flown instead (a throttled thrust, exact in the design model), the record says so
+  (``success: false``, ``onoff_success: false``, ``flown: "smoothed"``), the loop goes on, and the
+  mission's ``success`` is False (``completed`` True, ``onoff_failures`` lists them).
 * **Coast**: the *coasting model* of Sec. VI.A, a :class:`~relorb.dynamics.force_spec.ForceSpec`
   (``[coast] forces``), all modules together in :func:`relorb.dynamics.hifi_propagate.propagate_hifi`,
   in GCRF with TT as the time variable, cut into arcs of ``chunk_days`` (each arc a checkpoint).
@@ -81,6 +87,7 @@ class MissionConfig:
     | elements        | "osculating" or "mean" (Eq. 2 check, see the module doc)     |      |
     | cr, srp_area_m2 | SRP coefficient and area of every module (seed: none given)  | -, m^2 |
     | max_establishments | the loop stops (success False) after this many            |      |
+    | reestablish_t_f_s | duration of a re-establishment (None: the maneuver's t_f)  | s    |
     """
 
     years: float
@@ -94,6 +101,7 @@ class MissionConfig:
     cr: float = 1.3
     srp_area_m2: float = 0.11
     max_establishments: int = 50
+    reestablish_t_f_s: float | None = None
 
 
 def _forces_spec(forces: dict, epoch_utc: str, source: str):
@@ -165,7 +173,17 @@ def mission_config(
         cr=float(co.get("cr", 1.3)),
         srp_area_m2=float(co.get("srp_area_m2", sf.data["drag"]["area_m2"])),
         max_establishments=int(ms.get("max_establishments", 50)),
+        reestablish_t_f_s=_reest_tf(ms.get("reestablish_t_f_s"), src),
     )
+
+
+def _reest_tf(v, src):
+    """``[mission] reestablish_t_f_s``: None or a positive duration [s]."""
+    if v is None:
+        return None
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not (0 < float(v) < 30 * SECONDS_PER_DAY):
+        raise ScenarioError(f"{src}: key 'mission.reestablish_t_f_s' must be a duration in (0, 30 days) s")
+    return float(v)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -304,11 +322,45 @@ def _mission_key(scn_text: str, cfg: MissionConfig) -> str:
             "cr": cfg.cr,
             "srp": cfg.srp_area_m2,
             "max_est": cfg.max_establishments,
+            # only when set: the checkpoints of runs from before the key existed stay valid
+            **({"reest_tf": cfg.reestablish_t_f_s} if cfg.reestablish_t_f_s is not None else {}),
         },
         sort_keys=True,
         default=str,
     )
     return hashlib.sha256(blob.encode()).hexdigest()
+
+
+def mission_key(name_or_path, cfg: MissionConfig) -> str:
+    """The hash that ``DIR/mission.json`` holds: the scenario file's content and the mission options (a
+    resumed run, or a reader of finished results, checks it)."""
+    from ..scenarios import load_scenario
+
+    sf = load_scenario(name_or_path, kind="cluster")
+    return _mission_key(json.dumps(sf.data, sort_keys=True, default=str), cfg)
+
+
+def finished_result(out_dir, name_or_path, cfg: MissionConfig):
+    """The ``result.json`` of a finished run of this mission in ``out_dir`` (same scenario file and options:
+    the hash of ``mission.json``; every segment file it counts present), or None.
+
+    A run is finished when its loop ended: the end of the mission, a failed establishment or
+    ``max_establishments`` (a killed run writes no ``result.json``; a stale one from an earlier run with
+    another segment count is refused)."""
+    root = Path(out_dir)
+    try:
+        man = json.loads((root / "mission.json").read_text())
+        doc = json.loads((root / "result.json").read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(man, dict) or not isinstance(doc, dict):
+        return None
+    if man.get("key") != mission_key(name_or_path, cfg):
+        return None
+    nseg = len(list((root / "segments").glob("[0-9][0-9][0-9][0-9].json")))
+    if doc.get("segments") != nseg or doc.get("message") == "mission not completed":
+        return None
+    return doc
 
 
 class KillAfterSegment(Exception):
@@ -404,6 +456,8 @@ def _establishment_record(est, t0_tt, idx, scn: ClusterScenario, states0, utc):
         dv.append(float(np.trapezoid(tr.sigma[k] * T_k / m, tr.t)))
         thrust_prop.append(float(np.trapezoid(tr.sigma[k] * C_k / c, tr.t)))
     doc = est.to_json()
+    o = est.onoff if est.onoff_success else None
+    msg = est.message if est.onoff_success is not False else f"{est.message}; {est.onoff_message}"
     return {
         "kind": "establishment",
         "index": idx,
@@ -411,21 +465,36 @@ def _establishment_record(est, t0_tt, idx, scn: ClusterScenario, states0, utc):
         "t1_tt_s": t0_tt + p.t_f,
         "start_epoch_utc": utc(t0_tt),
         "end_epoch_utc": utc(t0_tt + p.t_f),
-        "converged": bool(est.converged),
-        "message": est.message,
+        # converged: the TPBVP converged (a maneuver was found: the loop goes on); success: and the flown
+        # on-off law met its targets when the polish ran (else the smoothed law is flown, "flown": "smoothed")
+        "converged": bool(est.tpbvp_success),
+        "success": bool(est.success),
+        "tpbvp_converged": bool(est.tpbvp_success),
+        "onoff_success": est.onoff_success,
+        "flown": "on-off" if o is not None else "smoothed",
+        "message": msg,
         "residual": float(est.solution.boundary_residual),
+        "onoff_residual_m": doc["onoff_residual_m"],
+        "onoff_residual_mps": doc["onoff_residual_mps"],
+        "onoff_mass_spread_kg": doc["onoff_mass_spread_kg"],
         "q_final": float(est.solution.q),
-        "propellant_kg": [float(x) for x in est.propellant_kg],
+        # the law that is flown (the on-off law when the polish met its targets)
+        "propellant_kg": [float(x) for x in est.flown_propellant_kg],
+        "smoothed_propellant_kg": [float(x) for x in est.propellant_kg],
         "thrust_propellant_kg": thrust_prop,
         "dv_mps": dv,
-        "thrust_arcs_s": doc["thrust_arcs_s"],
-        "disposal_arcs_s": doc["disposal_arcs_s"],
+        "thrust_arcs_s": (
+            [[list(a) for a in m] for m in o.sigma_arcs_s] if o is not None else doc["thrust_arcs_s"]
+        ),
+        "disposal_arcs_s": (
+            [[list(a) for a in m] for m in o.gamma_arcs_s] if o is not None else doc["disposal_arcs_s"]
+        ),
         "metrics": doc["metrics"],
         "solve_s": float(est.solution.solve_s),
         "iterations": doc["iterations"],
         "from_cache": bool(est.from_cache),
         "start_states": np.asarray(states0).tolist(),
-        "end_states": np.asarray(est.final_states).tolist(),
+        "end_states": np.asarray(est.flown_final_states).tolist(),
     }
 
 
@@ -450,7 +519,6 @@ def run_mission(
     ``establish_fn(scn) -> EstablishmentResult`` replaces :func:`establish` (tests)."""
     from ..dynamics.hifi_propagate import Satellite, propagate_hifi
     from ..dynamics.timescales import tt_seconds_from_utc, utc_from_tt_seconds
-    from ..scenarios import load_scenario
     from .establish import establish
 
     wall0 = _time.perf_counter()
@@ -460,8 +528,7 @@ def run_mission(
         cfg = replace(cfg, years=float(years))
     if stop_after_segments is None and os.environ.get("RELORB_MISSION_KILL_AFTER"):
         stop_after_segments = int(os.environ["RELORB_MISSION_KILL_AFTER"])
-    sf = load_scenario(name_or_path, kind="cluster")
-    key = _mission_key(json.dumps(sf.data, sort_keys=True, default=str), cfg)
+    key = mission_key(name_or_path, cfg)
     p0 = scn.problem
     n = p0.n_modules
     prs = pairs_of(n)
@@ -524,7 +591,7 @@ def run_mission(
             ),
         )
 
-    est_s = sum(s.get("solve_s", 0.0) for s in segments if s["kind"] == "establishment")
+    est_s = sum(s.get("wall_s", 0.0) for s in segments if s["kind"] == "establishment")
     coast_s = sum(s.get("compute_s", 0.0) for s in segments if s["kind"] == "coast")
 
     def save(rec, smp=None):
@@ -572,16 +639,20 @@ def run_mission(
             scn_k = (
                 scn
                 if n_est == 0
-                else replace(scn, problem=p0.with_initial_states(_rotate_states(R_k, states)))
+                else replace(
+                    scn,
+                    problem=p0.with_initial_states(_rotate_states(R_k, states), t_f=cfg.reestablish_t_f_s),
+                )
             )
             if verbose:
                 progress(f"mission: {scn.name}: establishment {n_est + 1} at {utc(t)} UTC")
-            w = _time.perf_counter()
+            w, wc = _time.perf_counter(), _time.process_time()
             try:
                 # the TPBVP's own cache (RELORB_CACHE_DIR) resumes an interrupted continuation
                 est = (establish_fn or (lambda s: establish(s, verbose=verbose)))(scn_k)
                 rec = _establishment_record(est, t, len(segments), scn_k, states, utc)
-                rec["end_states"] = _rotate_states(R_k.T, est.final_states).tolist()  # back to GCRF
+                rec["end_states"] = _rotate_states(R_k.T, est.flown_final_states).tolist()  # back to GCRF
+                failed = not rec["converged"]
             except ConvergenceError as exc:
                 rec = {
                     "kind": "establishment",
@@ -591,6 +662,10 @@ def run_mission(
                     "start_epoch_utc": utc(t),
                     "end_epoch_utc": utc(t),
                     "converged": False,
+                    "success": False,
+                    "tpbvp_converged": False,
+                    "onoff_success": None,
+                    "flown": None,
                     "message": str(exc),
                     "residual": None,
                     "propellant_kg": [0.0] * n,
@@ -599,8 +674,10 @@ def run_mission(
                     "end_states": states.tolist(),
                 }
                 failed = True
-            est_s += rec["solve_s"] if rec.get("from_cache") is False or not rec["converged"] else 0.0
+            # the whole establishment (TPBVP continuation + on-off polish + sampling), wall clock
             rec["wall_s"] = _time.perf_counter() - w
+            rec["cpu_s"] = _time.process_time() - wc
+            est_s += rec["wall_s"]
             save(rec)
             if failed:
                 break
@@ -622,7 +699,7 @@ def run_mission(
             )
             for k in range(n)
         ]
-        w = _time.perf_counter()
+        w, wc = _time.perf_counter(), _time.process_time()
         ep = utc(t)
         # the arc runs from the exact TT t: the UTC string has ms, so pass the offset through days
         t_ep = tt_seconds_from_utc(ep)
@@ -676,6 +753,7 @@ def run_mission(
             "violation": viol,
             "steps": int(res.steps),
             "compute_s": _time.perf_counter() - w,
+            "cpu_s": _time.process_time() - wc,
             "eclipse_crossings": [int(c) for c in res.eclipse_crossings],
             "start_states": states.tolist(),
             "end_states": end_states.tolist(),
@@ -693,7 +771,11 @@ def run_mission(
     dmax = np.max([s["distance_max_m"] for s in coasts], axis=0).tolist() if coasts else []
     failed = any(not s["converged"] for s in est_recs)
     reached = t >= t_end - 1e-6
-    ok = reached and not failed and stopped is None
+    # establishments whose TPBVP converged but whose on-off polish failed or missed its targets: the
+    # smoothed law was flown (a throttled thrust), recorded, and the mission is not a success
+    smoothed = [i + 1 for i, s in enumerate(est_recs) if s["converged"] and not s.get("success", True)]
+    completed = reached and not failed and stopped is None
+    ok = completed and not smoothed
     msg = (
         "mission completed"
         if ok
@@ -701,6 +783,11 @@ def run_mission(
         if failed
         else stopped or "mission not completed"
     )
+    if completed and smoothed:
+        msg = (
+            f"mission completed, but the on-off polish of establishment(s) {smoothed} failed or missed its "
+            "targets: the smoothed (throttled) law of the converged TPBVP was flown there"
+        )
     final_states = np.array(segments[-1]["end_states"]) if segments else np.array(p0.initial_states)
     result = MissionResult(
         scenario=scn.name,
@@ -713,7 +800,14 @@ def run_mission(
                     "end_epoch_utc",
                     "propellant_kg",
                     "converged",
+                    "success",
+                    "tpbvp_converged",
+                    "onoff_success",
+                    "flown",
                     "residual",
+                    "onoff_residual_m",
+                    "onoff_residual_mps",
+                    "onoff_mass_spread_kg",
                     "message",
                     "dv_mps",
                     "thrust_arcs_s",
@@ -738,7 +832,16 @@ def run_mission(
         elements=cfg.elements,
         out_dir=str(root) if root else None,
         resumed_segments=resumed,
-        extra={"epoch_utc": cfg.epoch_utc, "force_model": cfg.forces, "tol": cfg.tol},
+        extra={
+            "epoch_utc": cfg.epoch_utc,
+            "force_model": cfg.forces,
+            "tol": cfg.tol,
+            # process CPU seconds (this process, all threads) of the segments, whichever run computed them
+            "establish_cpu_s": sum(s.get("cpu_s", 0.0) for s in est_recs),
+            "completed": completed,
+            "onoff_failures": smoothed,
+            "coast_cpu_s": sum(s.get("cpu_s", 0.0) for s in coasts),
+        },
     )
     if root is not None:
         write_outputs(result, root, samples, names, scn, mu)
@@ -1007,7 +1110,9 @@ __all__ = [
     "distance_crossings",
     "element_crossings",
     "elements_aei",
+    "finished_result",
     "mission_config",
+    "mission_key",
     "plot_fig7",
     "run_mission",
 ]
