@@ -407,7 +407,8 @@ the along-track separation because part of d_ij is cross-track (the Delta Omega 
 The Eq. 6/9 bounds are Keplerian statements about the exact Eq. 5 states; {bound_text} (the paper: "for
 full astrodynamical models the obtained theoretical bounds are not strictly valid"). Extrapolating the 30-day trend of d_12 to the 3-year mission gives
 {(cj["distance_final_m"][0] + cj["trend_m_per_day"][0] * (3 * 365.25 - 30)) / 1e3:.0f} km < D_max, consistent with
-Fig. 7(a) (bounded for the whole mission); the multi-year high-fidelity coast is a later issue.
+Fig. 7(a) (bounded for the whole mission); the 3-year high-fidelity mission, with its re-establishments, is the
+section "Mission lifetime" below.
 
 ![Fig. 6(a)]({figs[0]})
 

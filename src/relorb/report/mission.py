@@ -148,7 +148,7 @@ def section(out_dir: Path, years: float | None = None) -> Section:
     est = establish(scn, verbose=False)
     design_coast_figure(out_dir / "mission" / "fig7_design_30d.png", scn, est, 30.0)
     figures.append("mission/fig7_design_30d.png")
-    seed_row = ["seed 001 (claim, Sec. VI.A, Fig. 7)", "USSA76", "paper", "-", "3", "the paper", "yes"]
+    seed_row = ["[MMG14] (claim, Sec. VI.A, Fig. 7)", "USSA76", "paper", "-", "3", "the paper", "yes"]
     seed_row += [1, 0, 0, 0, "-", "~60", "> 0.1 (Eq. 1)", "< 250 (Eq. 1)"]
     runs = summary["runs"]
     if "msis-max-2023" in runs and "msis-min-2018" in runs:
@@ -205,7 +205,7 @@ def section(out_dir: Path, years: float | None = None) -> Section:
     md += [f"![{f}]({f})" for f in figures]
     return Section(
         key="mission",
-        title="Mission lifetime (seed 001 Fig. 1 loop, Fig. 7)",
+        title="Mission lifetime ([MMG14] Fig. 1 loop, Fig. 7)",
         markdown="\n".join(md),
         summary=summary,
         figures=tuple(figures),
