@@ -260,10 +260,10 @@ ECC = st.one_of(st.just(0.0), st.floats(0.0, 0.02), st.floats(0.0, 0.8))
 INCL = st.one_of(
     st.floats(0.0, np.radians(55.0)),
     st.floats(np.radians(72.0), np.radians(108.0)),
-    # not exactly i = 180 deg: there the elements' convention (raan = 0 when equatorial, argp measured about
-    # h = -z) makes this test's e-vector e (cos, sin)(raan + argp) jump from the mean input's (the combination
-    # defined at i = pi is raan - argp), so the metric, not the map, breaks: hypothesis found i = pi, e = 0.0156
-    # (ratio 1.0); at i = 179.99 deg the same orbit gives 3.98 and 17 gamma2'^2, as everywhere else.
+    # not exactly i = 180 deg: there the elements' convention (raan = 0 when equatorial, argp measured
+    # about h = -z) makes this test's e-vector e (cos, sin)(raan + argp) jump from the mean input's (the
+    # combination defined at i = pi is raan - argp), so the metric, not the map, breaks: hypothesis found
+    # i = pi, e = 0.0156 (ratio 1.0); at i = 179.99 deg the same orbit gives 3.98 and 17 gamma2'^2.
     st.floats(np.radians(125.0), np.radians(179.99)),
 )
 ANGLE = st.floats(0.0, 2 * np.pi)
