@@ -296,12 +296,10 @@ def test_reestablishment_from_a_decayed_state(mission_cache):
     assert all(0.05 < m < 0.2 for m in e2.propellant_kg)  # ~11 m/s at Isp 70 s: ~0.1 kg
 
 
-# `longrun` (by hand: `pytest -m longrun tests/cluster/test_mission.py`), not yet `slow` as the issue's
-# Done-when asks: measured 2026-12-22 at load 4-5 on the 2 shared cores, the run takes ~13-17 CPU min (9-10
-# min of coast at ~0.5 CPU s per simulated day + 3 establishments: Table 2 ~25 CPU s, two cold 3-orbit
-# re-establishments ~110-240 CPU s each), which would double CI's slow step. Its assertions were checked on
-# the recorded run of report/mission_recorded.py (ussa76-2023).
-@pytest.mark.longrun
+# `slow` (CI's bounded second step), as the issue's Done-when asks. Measured 2026-12-22: 13.0 min wall on a
+# nearly idle machine (coast at ~0.5 CPU s per simulated day + 3 establishments: Table 2 ~25 CPU s, two cold
+# 3-orbit re-establishments ~110-240 CPU s each); a clean-clone .ci/run with it took 26.5 min (< 45).
+@pytest.mark.slow
 def test_full_three_year_mission(tmp_path, mission_cache):
     """The 3-year mission of Sec. VI.A (mazal2014-mission, USSA76, 2023-06-01), the issue's Done-when: it runs
     to the end of the 3 years; every establishment's TPBVP converged (the loop would have stopped otherwise)
