@@ -124,6 +124,16 @@ def backtrack(evaluate, z, dz, f0, alpha_min=1.0 / 1024):
     return None
 
 
+def _line_search_failed(problem, z, q, tol, max_iter, it, hist, n_jac, levenberg_marquardt):
+    """How a Newton of :func:`newton_solve` ends when its line search fails with the exact Jacobian:
+    Levenberg-Marquardt from ``z`` (``levenberg_marquardt``), else a failed result that says so."""
+    if not levenberg_marquardt:
+        msg = "line search failed (no decrease of ||F||)"
+        return NewtonResult(z, hist[-1], it, False, msg, tuple(hist), n_jac)
+    r = _lm_polish(problem, z, q, tol, max_iter, it, hist)
+    return replace(r, jacobians=r.jacobians + n_jac)
+
+
 def newton_solve(
     problem,
     z0,
@@ -203,12 +213,7 @@ def _newton_broyden(problem, z0, q, tol, max_iter, verbose, levenberg_marquardt,
                 n_jac += 1
                 exact = True
                 continue
-            if not levenberg_marquardt:
-                return NewtonResult(
-                    z, hist[-1], it, False, "line search failed (no decrease of ||F||)", tuple(hist), n_jac
-                )
-            r = _lm_polish(problem, z, q, tol, max_iter, it, hist)
-            return replace(r, jacobians=r.jacobians + n_jac)
+            return _line_search_failed(problem, z, q, tol, max_iter, it, hist, n_jac, levenberg_marquardt)
         alpha, zt, Ft, _ = found
         it += 1
         s = zt - z
@@ -261,12 +266,7 @@ def _newton_exact(problem, z0, q, tol=1e-10, max_iter=40, verbose=False, levenbe
         found = backtrack(evaluate, z, dz, f0)
         n_jac += trials[0]
         if found is None:
-            if not levenberg_marquardt:
-                return NewtonResult(
-                    z, hist[-1], it, False, "line search failed (no decrease of ||F||)", tuple(hist), n_jac
-                )
-            r = _lm_polish(problem, z, q, tol, max_iter, it, hist)
-            return replace(r, jacobians=r.jacobians + n_jac)
+            return _line_search_failed(problem, z, q, tol, max_iter, it, hist, n_jac, levenberg_marquardt)
         alpha, z, F, J = found
         hist.append(float(np.max(np.abs(F))))
         if verbose:
