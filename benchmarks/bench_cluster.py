@@ -74,6 +74,19 @@ def line(label, wall, cpu, target=None, ref=None, note=""):
     return s + (f"  [{note}]" if note else "")
 
 
+def print_warm(results, label):
+    """One line per method of a warm solve ``{name: (result or exception, wall s, CPU s)}``, the new method's
+    CPU time as a ratio of the previous one's."""
+    for name, (r, w, c) in results.items():
+        note = (
+            f"FAILED: {r}"
+            if isinstance(r, Exception)
+            else f"{r.iterations} it, residual {r.boundary_residual:.1e}"
+        )
+        prev = results["previous"][2] if name == "new" else None
+        print(line(f"{label}, {name}", w, c, TARGET_WARM_S, prev, note))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--q-final", type=float, default=None)
@@ -176,22 +189,7 @@ def main():
     res = {
         name: timed(lambda kw=kw: resolve(sol, p_w, jacobian=kw["jacobian"])) for name, kw in METHODS.items()
     }
-    for name, (r, w, c) in res.items():
-        note = (
-            f"FAILED: {r}"
-            if isinstance(r, Exception)
-            else f"{r.iterations} it, residual {r.boundary_residual:.1e}"
-        )
-        print(
-            line(
-                f"warm re-solve (perturbed t_i), {name}",
-                w,
-                c,
-                TARGET_WARM_S,
-                res["previous"][2] if name == "new" else None,
-                note,
-            )
-        )
+    print_warm(res, "warm re-solve (perturbed t_i)")
 
     # ---- warm re-plans along the nominal trajectory
     tr = sample_solution(sol, n_points=int(p.t_f) + 1)
@@ -211,22 +209,7 @@ def main():
             name: timed(lambda kw=kw: resolve(seed, p_re, jacobian=kw["jacobian"]))
             for name, kw in METHODS.items()
         }
-        for name, (r, w, c) in rp.items():
-            note = (
-                f"FAILED: {r}"
-                if isinstance(r, Exception)
-                else f"{r.iterations} it, residual {r.boundary_residual:.1e}"
-            )
-            print(
-                line(
-                    f"warm re-plan at tau = {t_re:g} s, {name}",
-                    w,
-                    c,
-                    TARGET_WARM_S,
-                    rp["previous"][2] if name == "new" else None,
-                    note,
-                )
-            )
+        print_warm(rp, f"warm re-plan at tau = {t_re:g} s")
     print(f"load average at the end: {os.getloadavg()}")
 
 
