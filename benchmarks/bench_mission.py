@@ -32,26 +32,21 @@ def tol_study(scenario, days):
 
     from relorb.cluster import parse_cluster_scenario
     from relorb.cluster.coast import pairs_of
-    from relorb.cluster.mission import _pole_rotation, _rotate_states, elements_aei, mission_config
-    from relorb.dynamics.hifi_propagate import Satellite, propagate_hifi
+    from relorb.cluster.mission import (
+        _pole_rotation,
+        _rotate_states,
+        coast_satellites,
+        elements_aei,
+        mission_config,
+    )
+    from relorb.dynamics.hifi_propagate import propagate_hifi
     from relorb.dynamics.timescales import tt_seconds_from_utc
 
     cfg = mission_config(scenario)
     scn = parse_cluster_scenario(scenario)
     p0 = scn.problem
     st = _rotate_states(_pole_rotation(tt_seconds_from_utc(cfg.epoch_utc)).T, p0.initial_states)
-    sats = [
-        Satellite(
-            nm,
-            tuple(st[k, :6]),
-            mass_kg=float(st[k, 6]),
-            cd=p0.model.cd,
-            drag_area_m2=p0.model.area,
-            cr=cfg.cr,
-            srp_area_m2=cfg.srp_area_m2,
-        )
-        for k, nm in enumerate(scn.module_names)
-    ]
+    sats = coast_satellites(st, scn.module_names, p0.model, cfg)
     mu = cfg.spec.field.gm
     prs = pairs_of(len(sats))
     cases = [(1e-14, None), (1e-12, None), (1e-12, 1), (1e-11, None), (1e-10, None), (1e-9, None)]

@@ -498,6 +498,25 @@ def _establishment_record(est, t0_tt, idx, scn: ClusterScenario, states0, utc):
     }
 
 
+def coast_satellites(states, names, model, cfg: MissionConfig) -> list:
+    """The modules as :class:`~relorb.dynamics.hifi_propagate.Satellite` records of a coast arc: GCRF states
+    ``states`` (N, 7: m, m/s, kg), the design model's drag (Cd, area) and the mission's SRP (Cr, area)."""
+    from ..dynamics.hifi_propagate import Satellite
+
+    return [
+        Satellite(
+            nm,
+            tuple(states[k, :6]),
+            mass_kg=float(states[k, 6]),
+            cd=model.cd,
+            drag_area_m2=model.area,
+            cr=cfg.cr,
+            srp_area_m2=cfg.srp_area_m2,
+        )
+        for k, nm in enumerate(names)
+    ]
+
+
 def run_mission(
     name_or_path,
     out_dir=None,
@@ -517,7 +536,7 @@ def run_mission(
     and options; otherwise InvalidInputError). ``stop_after_segments``: raise :class:`KillAfterSegment` once
     that many segments exist (tests: a killed run; also the env var ``RELORB_MISSION_KILL_AFTER``).
     ``establish_fn(scn) -> EstablishmentResult`` replaces :func:`establish` (tests)."""
-    from ..dynamics.hifi_propagate import Satellite, propagate_hifi
+    from ..dynamics.hifi_propagate import propagate_hifi
     from ..dynamics.timescales import tt_seconds_from_utc, utc_from_tt_seconds
     from .establish import establish
 
@@ -687,18 +706,7 @@ def run_mission(
             continue
         # one coast arc
         days = min(cfg.chunk_days, (t_end - t) / SECONDS_PER_DAY)
-        sats = [
-            Satellite(
-                names[k],
-                tuple(states[k, :6]),
-                mass_kg=float(states[k, 6]),
-                cd=p0.model.cd,
-                drag_area_m2=p0.model.area,
-                cr=cfg.cr,
-                srp_area_m2=cfg.srp_area_m2,
-            )
-            for k in range(n)
-        ]
+        sats = coast_satellites(states, names, p0.model, cfg)
         w, wc = _time.perf_counter(), _time.process_time()
         ep = utc(t)
         # the arc runs from the exact TT t: the UTC string has ms, so pass the offset through days
