@@ -951,9 +951,7 @@ def replan(
             dt = _time.perf_counter() - t0
             msg = f"skipped: {reach.message} (residual of the plan's costates {res0:.3g})"
             return None, ReplanRecord(float(tau_s), False, 0, res0, dt, msg, 0, counts["residuals"])
-    ladders = [replan_q_ladder(q, o)]
-    if replan_q_retry_ladder(q, o):
-        ladders.append(replan_q_retry_ladder(q, o))
+    ladders = [ladder for ladder in (replan_q_ladder(q, o), replan_q_retry_ladder(q, o)) if ladder]
     tried = []
     if o.replan_direct_iter > 0:
         for ladder in ladders:
