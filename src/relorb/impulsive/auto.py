@@ -32,7 +32,7 @@ from .certify import BOUND_PER_ORBIT, true_lower_bound
 from .closed_form.planner import plan_reconfiguration as plan_closed_form
 from .layers import ROW_SETS, layer_of
 from .optimal.optimize import optimize
-from .optimal.primer import CERT_RTOL, PrimerGrid
+from .optimal.primer import CERT_RTOL, PrimerGrid, grid_local_maxima
 from .optimal.response import ImpulseResponse
 from .optimal.result import build_plan, optimum_tolerance_m
 from .plan import AutoInfo
@@ -213,9 +213,8 @@ def plan_reconfiguration(
             # largest) join the initial grid (measured in benchmarks/bench_auto.py: the exchange then finds
             # the active maxima in fewer steps; on a coarser grid it sometimes needs more)
             g = pgrid.norms(tb.dual)
-            ismax = np.zeros(g.size, dtype=bool)
-            ismax[1:-1] = (g[1:-1] >= g[:-2]) & (g[1:-1] >= g[2:])
-            ismax[[0, -1]] = True
+            ismax = grid_local_maxima(g)
+            ismax[[0, -1]] = True  # and both ends of the window
             warm = np.concatenate([[m.t_s for m in cf.maneuvers], pgrid.t_s[ismax & (g >= 0.5 * g.max())]])
         opt = _optimum(reconf, naive, grid, pgrid, warm)
     except ConvergenceError as exc:

@@ -265,6 +265,16 @@ class PrimerMaxima:
     certified: bool = True
 
 
+def grid_local_maxima(g):
+    """Mask of the local maxima of samples ``g`` (K >= 2) on a grid: interior points not below either
+    neighbour, and an end point not below its one neighbour."""
+    ismax = np.zeros(g.size, dtype=bool)
+    ismax[1:-1] = (g[1:-1] >= g[:-2]) & (g[1:-1] >= g[2:])
+    ismax[0] = g[0] >= g[1]
+    ismax[-1] = g[-1] >= g[-2]
+    return ismax
+
+
 def primer_maxima(
     response: ImpulseResponse,
     dual,
@@ -296,12 +306,7 @@ def primer_maxima(
 
     tg = grid.t_s
     g = grid.norms(lam)
-    K = tg.size
-    ismax = np.zeros(K, dtype=bool)
-    ismax[1:-1] = (g[1:-1] >= g[:-2]) & (g[1:-1] >= g[2:])
-    ismax[0] = g[0] >= g[1]
-    ismax[-1] = g[-1] >= g[-2]
-    idx = np.flatnonzero(ismax)
+    idx = np.flatnonzero(grid_local_maxima(g))
     if idx.size > max_refine:
         idx = np.sort(idx[np.argsort(g[idx])[::-1][:max_refine]])
     ref = g[idx] >= min_fraction * float(np.max(g[idx]))
@@ -309,7 +314,7 @@ def primer_maxima(
     if np.any(ref):
         ir = idx[ref]
         lo = tg[np.maximum(ir - 1, 0)]
-        hi = tg[np.minimum(ir + 1, K - 1)]
+        hi = tg[np.minimum(ir + 1, tg.size - 1)]
         tz, fz = _zoom_max(f, lo, hi, rounds=rounds)
         # a refined point never does worse than its grid point
         better = fz >= g[ir]
