@@ -10,7 +10,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import hifi_shared as hs
 
-from relorb.dynamics.hifi_propagate import Satellite, propagate_hifi, sample_times
+from relorb.dynamics.hifi_propagate import Satellite, default_batch_size, propagate_hifi, sample_times
 from relorb.errors import InvalidInputError
 
 
@@ -23,7 +23,7 @@ def test_small_run_succeeds_with_its_proof():
     assert r.final_epoch_utc == "2024-03-01T02:24:00.000"  # 0.1 day later
     assert r.days == pytest.approx(0.1)
     assert r.steps > 0 and r.elapsed_s > 0
-    assert r.stats["batch_size"] == 3 and r.stats["segments"] == 1
+    assert r.stats["batch_size"] == default_batch_size(3) and r.stats["segments"] == 1
     err = r.stats["segment_fit_max_error"]
     assert 0 < err["rotation_rad"] < 1e-10 and 0 < err["moon_m"] < 0.1
     doc = r.to_json()
@@ -95,6 +95,20 @@ def test_two_batches_in_two_threads_equal_one_batch():
     )
     assert np.array_equal(r.states[:, 3:], ref.states)
     assert r.steps == 2 * ref.steps and r.eclipse_crossings == 2 * ref.eclipse_crossings
+
+
+def test_default_batches_keep_every_thread_busy():
+    """The default batch size splits the satellites over the threads (at most the SIMD width per batch)."""
+    import heyoka as hy
+
+    simd = int(hy.recommended_simd_size())
+    assert default_batch_size(1, 2) == 1 and default_batch_size(3, 1) == min(3, simd)
+    assert default_batch_size(3, 2) == 2 and default_batch_size(4, 2) == 2
+    assert default_batch_size(100, 2) == simd and 1 <= default_batch_size(3) <= simd
+    r = propagate_hifi(hs.small_spec(), hs.small_satellites(), hs.EPOCH, 0.1, threads=2, sample_s=300.0)
+    ref = hs.small_run()
+    assert r.stats["batch_size"] == 2 and r.stats["batches"] == 2 and r.stats["threads"] == 2
+    assert np.allclose(r.final_states, ref.final_states, rtol=0, atol=1e-9)
 
 
 def test_sampled_and_unsampled_runs_agree():

@@ -90,6 +90,12 @@ class TPBVPSolution:
         return self.z[7 * self.problem.n_modules :]
 
 
+SLOW_STEP_JACOBIANS = 10
+"""A continuation step that needed more exact Jacobians than this halves the next step in log q (the
+3-orbit re-establishment of :func:`solve_continuation`'s measurement: 18 and 21 at q = 1e5 and 1e6 with
+1-decade steps, against at most 8 per step for Table 2)."""
+
+
 def default_schedule(q0=1.0, q_final=1e4, per_decade=2):
     """Continuation values of q (Eqs. 36-37): ``per_decade`` geometric steps per decade from q0."""
     k = int(round(math.log10(q_final / q0) * per_decade))
@@ -109,8 +115,9 @@ def solve_continuation(
     restart=True,
     jacobian="broyden",
     adaptive=True,
-    max_decades=2.0,
+    max_decades=1.0,
     jac_tol=JACOBIAN_TOL,
+    guess_max_iter=20,
 ):
     """Solve the TPBVP at increasing q (warm start from the previous q). If a step fails, the
     step in log q is halved (down to a ratio ``min_ratio``). Without ``z0`` the first guess is
@@ -129,9 +136,19 @@ def solve_continuation(
     ``adaptive``: only the first and last entries of ``q_schedule`` are used (the first guess is still
     retried at the next two scheduled q); from the first converged q the step in log10 q starts at
     1/2 decade, doubles after a step that converged with at most 2 exact Jacobians, is halved after a
-    failure (down to ``min_ratio``) and is capped at ``max_decades``; the starting point of each step is
+    failure (down to ``min_ratio``) or a step that needed more than :data:`SLOW_STEP_JACOBIANS`, and is
+    capped at ``max_decades``; the starting point of each step is
     the secant predictor in log q from the last two solutions, or the last solution if its residual is
-    smaller at the new q (one residual-only evaluation each)."""
+    smaller at the new q (one residual-only evaluation each).
+
+    ``max_decades`` = 1 and ``guess_max_iter`` = 20 (the Newton steps allowed to each first guess; the
+    continuation steps keep ``max_iter``) were measured on a 3-orbit re-establishment of the mission
+    (mazal2014-mission, the Table 2 cluster 30 days after its establishment, every module slowed by 10 m/s,
+    t_f = 17400 s; /tmp scripts of 2026-12-22, CPU s on a loaded machine): with 2 decades the step
+    q = 1e4 -> 1e6 failed after 40 iterations (~60 % of the solve), and the first guesses that fail at q = 1
+    spend 40 iterations each before the next one is tried (the ones that converge take 6-7). The solve took
+    171 CPU s before, 66 s with max_decades = 1; Table 2's establishment is unchanged (11-12 CPU s, one more
+    q step, the same 57.885 g)."""
     t0 = _time.perf_counter()
     sched = list(q_schedule) if q_schedule is not None else default_schedule()
     steps = []
@@ -149,7 +166,7 @@ def solve_continuation(
                     zg,
                     q,
                     tol=tol,
-                    max_iter=max_iter,
+                    max_iter=min(max_iter, guess_max_iter),
                     levenberg_marquardt=False,
                     jacobian=jacobian,
                     jac_tol=jac_tol,
@@ -222,6 +239,8 @@ def solve_continuation(
             if adaptive and q < q_end * (1 - 1e-12):
                 if r.jacobians <= 2:
                     h = min(2.0 * h, max_decades)
+                elif r.jacobians > SLOW_STEP_JACOBIANS:  # a hard step: the next one shorter
+                    h = max(0.5 * h, math.log10(min_ratio))
                 del targets[i:]
                 targets.append(min(q_end, q * 10**h))
         else:

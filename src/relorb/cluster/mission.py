@@ -731,15 +731,29 @@ def run_mission(
         if viol is not None:
             t_v = math.floor(viol["t_tt_s"] * 1000.0) / 1000.0 + 0.001  # just past the crossing, on the ms
             t_v = min(t_v, ts[-1])
-            r2 = propagate_hifi(
-                cfg.spec, sats, ep, (t_v - t_ep) / SECONDS_PER_DAY, tol=cfg.tol, progress=False
-            )
-            if not r2.success:
-                raise ConvergenceError(
-                    f"mission: the coast from {ep} UTC to the violation failed: {r2.message}"
+            # on to t_v from the last detection sample before it (its state from the arc's dense output),
+            # not from the start of the arc again (that cost up to chunk_days of integration per violation)
+            kv = max(0, int(np.searchsorted(ts, t_v, side="right")) - 1)
+            if t_v - ts[kv] <= 1e-3:
+                final, t1 = X[kv], float(ts[kv])
+            else:
+                ep_v = utc(ts[kv])
+                sats_v = coast_satellites(
+                    np.concatenate([X[kv], states[:, 6:7]], axis=1), names, p0.model, cfg
                 )
-            final = r2.final_states
-            t1 = r2.t1_tt_s
+                r2 = propagate_hifi(
+                    cfg.spec,
+                    sats_v,
+                    ep_v,
+                    (t_v - tt_seconds_from_utc(ep_v)) / SECONDS_PER_DAY,
+                    tol=cfg.tol,
+                    progress=False,
+                )
+                if not r2.success:
+                    raise ConvergenceError(
+                        f"mission: the coast from {ep_v} UTC to the violation failed: {r2.message}"
+                    )
+                final, t1 = r2.final_states, r2.t1_tt_s
             keep = ts <= t1
             ts, X = ts[keep], X[keep]
             viol["epoch_utc"] = utc(viol["t_tt_s"])

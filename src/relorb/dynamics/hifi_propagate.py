@@ -236,6 +236,29 @@ def _build(spec: ForceSpec, batch_size: int, tol: float, exact: bool, compact_mo
     return entry + (jit,)
 
 
+def usable_cpus() -> int:
+    """The CPUs this process may run on (its affinity mask where the OS has one)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def default_batch_size(k: int, threads: int | None = None) -> int:
+    """Satellites per heyoka batch for ``k`` satellites on ``threads`` threads (None: :func:`usable_cpus`):
+    ``min(SIMD width, ceil(k / min(k, threads)))``, so that the batches keep every thread busy.
+
+    Measured (2026-12-22, issue 11: the three Table 2 modules under the 21 x 21 coasting model, AVX2, SIMD
+    width 4): a step costs ~0.72 ms for a batch of 2 and ~1.14 ms for a batch of 3 or 4, so one batch of 3
+    on one core ran 1.07 s per simulated day and two batches of 2 on two cores 0.72 s (1.5x faster in wall
+    clock, 1.27x the CPU). The batch lanes are independent: the states agree (bit for bit in that run)."""
+    import heyoka as hy
+
+    simd = int(hy.recommended_simd_size())
+    workers = max(1, min(k, usable_cpus() if threads is None else int(threads)))
+    return max(1, min(simd, -(-k // workers)))
+
+
 def sample_times(t0: float, t1: float, sample_s: float | None) -> np.ndarray:
     """TT seconds t0, t0 + sample_s, ... <= t1 (plus t1 if the grid misses it by more than 1 ms);
     empty without ``sample_s``."""
@@ -291,7 +314,7 @@ def propagate_hifi(
     | sample_s     | sampling interval [s] of ``states`` (None: final states only)                 |
     | tol          | heyoka tolerance (1e-12: 0.4 m/day from 1e-15 in DESIGN.md's measurement)     |
     | exact        | exact series inside the ODE instead of the per-segment polynomials (slow)     |
-    | batch_size   | satellites per heyoka batch (default: min(k, heyoka's SIMD width))            |
+    | batch_size   | satellites per heyoka batch (default: :func:`default_batch_size`)             |
     | compact_mode | heyoka compact mode (the 21 x 21 models need it: > 400 s JIT without)         |
     | progress     | progress lines on stderr (default: for spans over 3 days)                     |
     | segment_s    | maximum segment length [s] of the fast path (default 86400)                   |
@@ -316,12 +339,11 @@ def propagate_hifi(
     if not (isinstance(tol, float) and 1e-18 < tol < 1e-3):
         raise InvalidInputError(f"tol must be a float in (1e-18, 1e-3), got {tol!r}")
     k = len(sats)
-    simd = int(hy.recommended_simd_size())
-    B = min(k, simd) if batch_size is None else int(batch_size)
-    if B < 1:
-        raise InvalidInputError(f"batch_size must be >= 1, got {batch_size!r}")
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
         raise InvalidInputError(f"threads must be a positive integer or None, got {threads!r}")
+    B = default_batch_size(k, threads) if batch_size is None else int(batch_size)
+    if B < 1:
+        raise InvalidInputError(f"batch_size must be >= 1, got {batch_size!r}")
     seg_max = SEGMENT_MAX_S if segment_s is None else float(segment_s)
     if not 60.0 <= seg_max <= SEGMENT_MAX_S:
         raise InvalidInputError(f"segment_s must be in [60, 86400] s, got {segment_s!r}")
@@ -412,7 +434,7 @@ def propagate_hifi(
             crossings[j] = sum(ev.callback.n[col] for ev in events)
         return nsteps, True, "", t1
 
-    n_workers = max(1, min(n_batches, os.cpu_count() or 1, n_batches if threads is None else int(threads)))
+    n_workers = max(1, min(n_batches, usable_cpus() if threads is None else int(threads)))
     with lock:
         if n_workers == 1:
             results = [run_batch(ta, b) for b in range(n_batches)]
@@ -484,5 +506,7 @@ __all__ = [
     "Satellite",
     "clear_cache",
     "propagate_hifi",
+    "default_batch_size",
     "sample_times",
+    "usable_cpus",
 ]
