@@ -508,10 +508,15 @@ def total_acceleration(spec: ForceSpec, r, v, t, sat: dict, env):
 #: (dual-cone: rad of apparent angle; cylindrical: (|r_perp|/R_E)^2). Why: the dual-cone shadow
 #: function behaves like delta^(3/2) at the penumbra edges, so its Taylor coefficients are infinite ON a
 #: boundary (a step started exactly there gives NaN), and a step started on a boundary of the
-#: cylinder may pick the side it just left. Stopping 1e-6 rad (~1 ms at LEO) past the dual-cone
+#: cylinder may pick the side it just left. Stopping 1e-4 rad (~0.09 s at LEO) past the dual-cone
 #: boundary, 1e-9 (3 mm of |r_perp|) past the cylinder, puts the next step strictly inside the new
-#: region; the model skipped meanwhile changes the SRP by < 3e-6 of itself for ~1 ms.
-SHADOW_EVENT_OFFSET = {"dual-cone": 1e-6, "cylindrical": 1e-9}
+#: region; the model skipped meanwhile changes the SRP by < 1.9e-3 of itself for ~0.09 s (a velocity
+#: change < 1e-11 m/s per boundary at 1.1e-7 m/s^2 of SRP). Why 1e-4 and not 1e-6 (issue 11): the
+#: first step after a boundary is limited by its distance to the branch point behind it, so a larger
+#: offset saves steps. Measured (one Table 2 module, the 21 x 21 coasting model, 3 days, tol 1e-12):
+#: 943 steps per day at 1e-6, 854 at 1e-4 (-9 %); the positions moved by 2.0e-2 m, against 0.44 m of
+#: integration error in 10 days at that tolerance (docs/cluster.md, section 4b).
+SHADOW_EVENT_OFFSET = {"dual-cone": 1e-4, "cylindrical": 1e-9}
 
 
 def shadow_events(spec: ForceSpec, r, env) -> list:
