@@ -170,9 +170,13 @@ def solve_fixed_epochs(B, b, *, tol=1e-10, max_iter=200, formulation="primal") -
         lam_s = -z[:m]
     elif formulation == "dual":
         # max bs^T lam  s.t. (1, Bs_k^T lam) in SOC(d+1):  min -bs^T lam, A = [0; -Bs_k^T], rhs = [1; 0]
-        Bt = np.moveaxis(Bs, 2, 1)  # (K, d, m)
-        Ad = np.concatenate([np.zeros((K, 1, m)), -Bt], axis=1).reshape(c * K, m)
-        A = sp.csc_matrix(Ad)
+        # A (c K, m) in CSC straight from Bs: column j holds -Bs[k, j, :] at rows c k + 1 .. c k + d (its
+        # nonzeros only, as sp.csc_matrix of the dense matrix keeps them)
+        vals = -np.moveaxis(Bs, 1, 0).reshape(m, K * d)  # (m, K d): column j, epochs in order
+        rows_ = np.broadcast_to((c * np.arange(K)[:, None] + np.arange(1, c)).ravel(), (m, K * d))
+        nz = vals != 0.0
+        indptr = np.concatenate([[0], np.cumsum(np.count_nonzero(nz, axis=1))])
+        A = sp.csc_matrix((vals[nz], rows_[nz], indptr), shape=(c * K, m))
         rhs = np.tile([1.0] + [0.0] * d, K)
         cones = [clarabel.SecondOrderConeT(c)] * K
         P = sp.csc_matrix((m, m))
