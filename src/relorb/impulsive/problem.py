@@ -45,7 +45,7 @@ from ..orbit.secular import secular_rates_j2, secular_rates_j2_kernel
 from ..relative import mean_argument_of_latitude_rate, roe_jacobian_wrt_kind, stm, tau_from_delta_u
 from ..relative.control import control_input_matrix_kernel, gamma_elements_kernel
 from ..relative.roe import check_chief, qns_jacobian_kernel
-from ..relative.stm import check_stm_model, stm_elements_kernel, stm_kernel
+from ..relative.stm import check_stm_model, kepler_drift_kernel, stm_elements_kernel, stm_kernel
 from ..scenarios import ScenarioFile, load_scenario
 from .layers import LAYERS, ROW_SETS, SCENARIO_MODELS, Layer, check_layer
 
@@ -115,13 +115,21 @@ def chief_at_kernel(c, t, flow, rates=None):
 
 
 def _effects(c, t, window_s, gamma_model, stm_model, rates):
-    """``Phi(t_f, t) Gamma(t)`` (k, 6, 3) at the chief ``c + rates t`` (validated (6,) chief, t (k,))."""
+    """``Phi(t_f, t) Gamma(t)`` (k, 6, 3) at the chief ``c + rates t`` (validated (6,) chief, t (k,)).
+
+    The Keplerian STM (Eq. 12) is the identity but for ``Phi[1, 0] = -3/2 n tau``: its product is that
+    row operation on Gamma, without the (k, 6, 6) matrices (the eccentric layer's B in every hot loop)."""
+    if stm_model == "kepler" and gamma_model != "quasi-nonsingular":
+        _, gamma = _effect_factors(c, t, window_s, gamma_model, None, rates)
+        gamma[:, 1, :] += kepler_drift_kernel(c[0], window_s - t)[:, None] * gamma[:, 0, :]
+        return gamma
     phi, gamma = _effect_factors(c, t, window_s, gamma_model, stm_model, rates)
     return phi @ gamma
 
 
 def _effect_factors(c, t, window_s, gamma_model, stm_model, rates):
-    """The two factors of :func:`_effects`: ``Phi(t_f, t)`` (k, 6, 6) and ``Gamma(t)`` (k, 6, 3)."""
+    """The two factors of :func:`_effects`: ``Phi(t_f, t)`` (k, 6, 6) and ``Gamma(t)`` (k, 6, 3);
+    ``stm_model`` None: ``(None, Gamma)`` (element-wise gamma models only)."""
     ck = c + rates * t[:, None]
     if gamma_model == "quasi-nonsingular":
         return stm_kernel(ck, window_s - t, stm_model), control_input_matrix_kernel(ck, gamma_model)
@@ -129,9 +137,8 @@ def _effect_factors(c, t, window_s, gamma_model, stm_model, rates):
     # take them as scalars, argp and M per burn
     a, e, i, w, M = c[0], c[1], c[2], ck[:, 4], ck[:, 5]
     angle = w + M if gamma_model == "near-circular" else w + true_from_mean_kernel(M, e)
-    return stm_elements_kernel(a, e, i, w, window_s - t, stm_model), gamma_elements_kernel(
-        a, e, i, w, angle, gamma_model
-    )
+    gamma = gamma_elements_kernel(a, e, i, w, angle, gamma_model)
+    return (None if stm_model is None else stm_elements_kernel(a, e, i, w, window_s - t, stm_model)), gamma
 
 
 def burn_effects(chief, t_s, window_s, layer, stm_model=None):
@@ -308,10 +315,22 @@ class Reconfiguration:
         # (chief and window were validated at construction)
         return stm_kernel(self.chief, self.window_s, self.layer.precompensation_stm)
 
+    def _memo(self, name, compute):
+        """``compute()`` once per state of the (frozen) fields it depends on: the value is kept with the
+        bytes of chief, roe0, roef and window_s it was computed from (an array changed in place is seen)
+        and a copy returned, so the planners may ask for the targets as often as they like."""
+        key = (self.chief.tobytes(), self.roe0.tobytes(), self.roef.tobytes(), self.window_s, self.model)
+        memo = self.__dict__.setdefault("_memo_cache", {})
+        hit = memo.get(name)
+        if hit is None or hit[0] != key:
+            hit = (key, np.asarray(compute(), dtype=float))
+            memo[name] = hit
+        return hit[1].copy()
+
     @property
     def droe(self) -> np.ndarray:
         """Pre-compensated change of Eq. 15: ``roe_f - Phi(t_f, t_0) roe_0`` (dimensionless)."""
-        return self.roef - self.precompensation_stm @ self.roe0
+        return self._memo("droe", lambda: self.roef - self.precompensation_stm @ self.roe0)
 
     @property
     def droe_m(self) -> np.ndarray:
@@ -321,6 +340,9 @@ class Reconfiguration:
     def droe_j2(self) -> np.ndarray:
         """``roe_f - Phi_J2(t_f, t_0) roe_0`` with the full J2 STM in the model's ROE set (for the
         coupling)."""
+        return self._memo("droe_j2", self._droe_j2)
+
+    def _droe_j2(self):
         if (
             self.kind == "quasi-nonsingular"
         ):  # Phi_J2 in its own set (the chief was validated at construction)

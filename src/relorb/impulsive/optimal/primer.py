@@ -301,10 +301,10 @@ def primer_maxima(
     if grid is None:
         grid = PrimerGrid(response, per_orbit)
 
-    def f(t):
-        return np.linalg.norm(primer_vector(response, lam, t), axis=1)
+    def f(a):
+        return grid._f_alpha(lam, a)[0]
 
-    tg = grid.t_s
+    tg, ag = grid.t_s, grid.alpha
     g = grid.norms(lam)
     idx = np.flatnonzero(grid_local_maxima(g))
     if idx.size > max_refine:
@@ -312,10 +312,13 @@ def primer_maxima(
     ref = g[idx] >= min_fraction * float(np.max(g[idx]))
     t_ref, f_ref = tg[idx].copy(), g[idx].copy()
     if np.any(ref):
+        # zoomed in the grid's anomaly (``ImpulseResponse.matrix_at_angle``: t(alpha) is closed form, so
+        # an eccentric chief's B needs no Kepler iteration), then carried to t
         ir = idx[ref]
-        lo = tg[np.maximum(ir - 1, 0)]
-        hi = tg[np.minimum(ir + 1, tg.size - 1)]
-        tz, fz = _zoom_max(f, lo, hi, rounds=rounds)
+        lo = ag[np.maximum(ir - 1, 0)]
+        hi = ag[np.minimum(ir + 1, ag.size - 1)]
+        az, fz = _zoom_max(f, lo, hi, rounds=rounds)
+        tz = np.clip(response.angle_coordinate()[1](az), 0.0, response.window_s)
         # a refined point never does worse than its grid point
         better = fz >= g[ir]
         t_ref[ref] = np.where(better, tz, tg[ir])

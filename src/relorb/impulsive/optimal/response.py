@@ -30,12 +30,12 @@ from ...constants import MU_EARTH
 from ...errors import InvalidInputError
 from ...orbit.elements import check_elements, state_cartesian_to_elements, state_elements_to_cartesian
 from ...orbit.frames import rtn_matrix
-from ...orbit.kepler import eccentric_from_true, mean_from_eccentric, true_from_mean_kernel
+from ...orbit.kepler import true_from_mean_kernel
 from ...orbit.secular import propagate_mean_j2
-from ...relative import control_input_matrix, roe_from_elements, stm
+from ...relative import control_input_matrix, roe_from_elements, roe_jacobian_wrt_kind, stm
 from ...relative.control import gamma_elements_kernel
 from ...relative.roe import check_chief, qns_jacobian_kernel
-from ...relative.stm import stm_elements_kernel, stm_kernel
+from ...relative.stm import kepler_drift_kernel, stm_elements_kernel, stm_kernel
 from ..layers import Layer, check_layer
 from ..problem import burn_effects_kernel, chief_rates_kernel
 
@@ -149,6 +149,25 @@ class ImpulseResponse:
             object.__setattr__(self, "_kc", cached)
         return cached
 
+    def full_j2(self):
+        """The ``"j2"`` response (Eq. 5 + the Eq. 4 control matrix at any e) of the same chief and window,
+        built once: the plans' J2 coupling is measured through it (``result.build_plan``)."""
+        full = self.__dict__.get("_full_j2")
+        if full is None:
+            full = self if self.model == "j2" else ImpulseResponse(self.chief, self.window_s, "j2")
+            object.__setattr__(self, "_full_j2", full)
+        return full
+
+    def qns_to_kind_final(self):
+        """The Jacobian (6, 6) carrying quasi-nonsingular ROE (Eq. 4) to this model's ROE set at the chief
+        of the window's end (secular J2 flow, as :meth:`full_j2` moves it), computed once."""
+        jac = self.__dict__.get("_qns_to_kind")
+        if jac is None:
+            cf = self.full_j2().chief_at([self.window_s])[0]
+            jac = roe_jacobian_wrt_kind(cf, "quasi-nonsingular", self.kind)
+            object.__setattr__(self, "_qns_to_kind", jac)
+        return jac.copy()
+
     def matrix(self, t_s):
         """B(t) = Phi(t_f, t) Gamma(t), (K, 6, 3) in 1/(m/s); t in [0, window_s].
 
@@ -179,8 +198,15 @@ class ImpulseResponse:
         def alpha(t):
             return true_from_mean_kernel(M0 + Mdot * np.asarray(t, dtype=float), e)
 
+        beta = np.sqrt((1.0 - e) / (1.0 + e))
+
         def t_of(a):
-            return (mean_from_eccentric(eccentric_from_true(np.asarray(a, dtype=float), e), e) - M0) / Mdot
+            # orbit.kepler.mean_from_eccentric(eccentric_from_true(a, e), e) without the per-call checks of e
+            # (validated with the chief): the same operations, the same numbers
+            a = np.asarray(a, dtype=float)
+            aw = np.mod(a + np.pi, 2.0 * np.pi) - np.pi
+            E = 2.0 * np.arctan(beta * np.tan(0.5 * aw)) + (a - aw)
+            return (E - e * np.sin(E) - M0) / Mdot
 
         return alpha, t_of
 
@@ -202,10 +228,13 @@ class ImpulseResponse:
             # Eq. 13 carried to the Eq. 4 set, as relative.control does for "quasi-nonsingular"
             G = gamma_elements_kernel(c[0], c[1], c[2], w, w + a, "eccentric")
             G = qns_jacobian_kernel(ck, "eccentric") @ G
+            B = phi @ G
+        elif layer.stm == "kepler":  # Eq. 12: a row operation on Gamma (as problem.burn_effects_kernel)
+            B = gamma_elements_kernel(c[0], c[1], c[2], w, w + a, layer.gamma)
+            B[:, 1, :] += kepler_drift_kernel(c[0], self.window_s - t)[:, None] * B[:, 0, :]
         else:
             phi = stm_elements_kernel(c[0], c[1], c[2], w, self.window_s - t, layer.stm)
-            G = gamma_elements_kernel(c[0], c[1], c[2], w, w + a, layer.gamma)
-        B = phi @ G
+            B = phi @ gamma_elements_kernel(c[0], c[1], c[2], w, w + a, layer.gamma)
         if self.axes != (0, 1, 2):
             B[..., [j for j in range(3) if j not in self.axes]] = 0.0
         return B, t

@@ -10,10 +10,8 @@ import numpy as np
 
 from ...errors import ConvergenceError, InvalidOrbitError
 from ...orbit.kepler import wrap_2pi
-from ...relative import roe_jacobian_wrt_kind
 from ..plan import Maneuver, ManeuverPlan, OptimumInfo
 from .primer import PrimerCheck, check_primer_conditions, primer_vector
-from .response import ImpulseResponse
 
 
 def optimum_tolerance_m(droe_m) -> float:
@@ -130,14 +128,13 @@ def build_plan(
     resid = float(np.max(np.abs(reached[list(idx)] - droe[list(idx)]))) * a
     coupling = None
     try:
-        full = ImpulseResponse(response.chief, response.window_s, "j2")
+        full = response.full_j2()
         if t.size:
             r_qns = np.einsum("kij,kj->i", full.matrix(t), dv)
         else:
             r_qns = np.zeros(6)
         if response.kind != "quasi-nonsingular":
-            cf = full.chief_at([response.window_s])[0]
-            r_qns = roe_jacobian_wrt_kind(cf, "quasi-nonsingular", response.kind) @ r_qns
+            r_qns = response.qns_to_kind_final() @ r_qns
         coupling = a * (r_qns - (droe if droe_j2 is None else np.asarray(droe_j2, dtype=float)))
     except InvalidOrbitError as exc:  # the Eq. 4 set is singular for this chief (equatorial): said so
         coupling = None
