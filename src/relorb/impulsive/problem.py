@@ -132,7 +132,7 @@ def _effect_factors(c, t, window_s, gamma_model, stm_model, rates):
     ``stm_model`` None: ``(None, Gamma)`` (element-wise gamma models only)."""
     ck = c + rates * t[:, None]
     if gamma_model == "quasi-nonsingular":
-        return stm_kernel(ck, window_s - t, stm_model), control_input_matrix_kernel(ck, gamma_model)
+        return stm_kernel(ck, window_s - t, stm_model), _gamma_of_burns(c, ck, gamma_model)
     # a, e, i have zero rates in both chief flows (ck[:, :3] equals c[:3] bit for bit): the kernels
     # take them as scalars, argp and M per burn
     a, e, i, w, M = c[0], c[1], c[2], ck[:, 4], ck[:, 5]
@@ -227,7 +227,22 @@ def coupling_effects_kernel(chief, t_s, window_s, spec, rates_j2=None, factors=N
     cf = chief + rates * window_s
     phi = stm_elements_kernel(chief[0], chief[1], chief[2], ck[:, 4], window_s - t, "j2")
     phi = np.linalg.solve(qns_jacobian_kernel(cf, spec.kind), phi @ qns_jacobian_kernel(ck, spec.kind))
-    return phi @ control_input_matrix_kernel(ck, spec.gamma)
+    return phi @ _gamma_of_burns(chief, ck, spec.gamma)
+
+
+def _gamma_of_burns(c, ck, gamma_model):
+    """``relative.control.control_input_matrix_kernel(ck, gamma_model)`` for the chiefs ``ck`` (k, 6) of ONE
+    validated chief ``c`` (6,) along its flow (a, e, i constant): Kepler's equation by the one-e kernel and,
+    for ``"quasi-nonsingular"``, the Jacobian of Eq. 11 to Eq. 4 by its kernel (the public path inverts the
+    identity Jacobian of Eq. 4 and checks the chief again), the same numbers."""
+    if gamma_model == "near-circular":
+        return control_input_matrix_kernel(ck, gamma_model)
+    w = ck[:, 4]
+    angle = w + true_from_mean_kernel(ck[:, 5], c[1])
+    G = gamma_elements_kernel(c[0], c[1], c[2], w, angle, gamma_model)
+    if gamma_model == "quasi-nonsingular":
+        G = qns_jacobian_kernel(ck, "eccentric") @ G
+    return G
 
 
 @dataclass(frozen=True, eq=False)

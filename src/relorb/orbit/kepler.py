@@ -144,7 +144,7 @@ def true_from_mean_kernel(M, e, tol=1e-15, max_iter=50):
     for _ in range(max_iter):
         dE = (E - e * np.sin(E) - Mw) / (1.0 - e * np.cos(E))
         E = E - dE
-        if not float(np.max(np.abs(dE), initial=0.0)) >= tol:
+        if not np.abs(dE).max(initial=0.0) >= tol:
             break
     resid = np.abs(E - e * np.sin(E) - Mw)
     bound = tol + 8.0 * np.finfo(float).eps * (1.0 + np.abs(Mw))
