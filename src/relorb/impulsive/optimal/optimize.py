@@ -312,7 +312,8 @@ def optimize(
     try:
         try:
             # the 6-variable dual form is ~1.5x faster on large grids; the primal form is the fallback
-            sol = solve_fixed_epochs(B_grid, b, formulation="dual", tol=first_tol)
+            # (clarabel's KKT refinement off: ~20 % faster here; the exchange and the polish certify)
+            sol = solve_fixed_epochs(B_grid, b, formulation="dual", tol=first_tol, kkt_refinement=False)
         except ConvergenceError:
             sol = solve_fixed_epochs(B_grid, b, formulation="primal")
     except UnreachableTargetError as exc:
