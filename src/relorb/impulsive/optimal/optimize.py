@@ -46,7 +46,7 @@ from ..problem import Reconfiguration, chief_at
 from .cleanup import clean_plan, dedupe_epochs, flat_fraction
 from .iterative import primer_iterative
 from .polish import kkt_polish
-from .primer import PrimerGrid, primer_maxima, primer_vector
+from .primer import PrimerGrid, primer_maxima
 from .response import ImpulseResponse
 from .result import OptimalResult, certified_bound, finish_result
 from .socp import solve_fixed_epochs
@@ -151,8 +151,9 @@ def _polished(response, idx, b, droe, sol, epochs, mx, pgrid, *, tol, burn_thres
         lam6[rows] = lam
         order = np.argsort(tau)
         tau, c = tau[order], c[order]
-        dv = c[:, None] * primer_vector(response, lam6, tau)
-        res = float(np.max(np.abs(np.einsum("kij,kj->i", response.matrix(tau)[:, rows], dv) - b)))
+        B_tau = response.matrix(tau)  # p and the residual from one evaluation of B
+        dv = c[:, None] * np.einsum("kij,i->kj", B_tau, lam6)
+        res = float(np.max(np.abs(np.einsum("kij,kj->i", B_tau[:, rows], dv) - b)))
         if res > 1e-10 * bmax:
             continue
         cost = float(np.sum(np.linalg.norm(dv, axis=1)))
@@ -162,7 +163,7 @@ def _polished(response, idx, b, droe, sol, epochs, mx, pgrid, *, tol, burn_thres
         if float(np.max(g)) * max(cost - tol * cost, 0.0) > float(lam6 @ droe):
             continue
         # the certificate only (branch and bound); the local maxima are not zoomed (no exchange step follows)
-        m6 = primer_maxima(response, lam6, grid=pgrid, certify=True, min_fraction=2.0)
+        m6 = primer_maxima(response, lam6, grid=pgrid, certify=True, min_fraction=2.0, grid_norms=g)
         bound = certified_bound(lam6, droe, m6)
         if cost - bound <= tol * cost:
             return tau, dv, lam6, m6, n_cl
@@ -174,11 +175,12 @@ def _basic_start(response, rows, b, lam_rows, t):
     (nonnegative least squares: at most m burns), or None."""
     lam6 = np.zeros(6)
     lam6[rows] = lam_rows
-    pk = primer_vector(response, lam6, t)
+    B_t = response.matrix(t)  # p and the columns from one evaluation of B
+    pk = np.einsum("kij,i->kj", B_t, lam6)
     nk = np.linalg.norm(pk, axis=1)
     if not np.all(nk > 0):
         return None
-    A = np.einsum("kij,kj->ik", response.matrix(t)[:, rows], pk / nk[:, None])
+    A = np.einsum("kij,kj->ik", B_t[:, rows], pk / nk[:, None])
     sc = np.max(np.abs(A), axis=1)
     sc = np.where(sc > 0, sc, 1.0)
     cn, _ = nnls(A / sc[:, None], b / sc)

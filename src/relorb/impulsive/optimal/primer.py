@@ -285,6 +285,7 @@ def primer_maxima(
     certify=True,
     min_fraction=0.0,
     rounds=6,
+    grid_norms=None,
 ) -> PrimerMaxima:
     """All local maxima of |p(t)| = |B(t)^T dual| on [0, t_f], refined to continuous time.
 
@@ -295,7 +296,7 @@ def primer_maxima(
     maxima below ``min_fraction`` of the largest are reported with their grid values, not refined.
     With ``certify`` the global maximum ``max_norm`` is the certified upper estimate of
     :meth:`PrimerGrid.certified_max` (>= every |p| in the window), so a weak-duality bound divided by it
-    is a true bound.
+    is a true bound. ``grid_norms``: ``grid.norms(dual)`` if the caller has it already.
     """
     lam = np.asarray(dual, dtype=float)
     if grid is None:
@@ -305,7 +306,7 @@ def primer_maxima(
         return grid._f_alpha(lam, a)[0]
 
     tg, ag = grid.t_s, grid.alpha
-    g = grid.norms(lam)
+    g = grid.norms(lam) if grid_norms is None else np.asarray(grid_norms, dtype=float)
     idx = np.flatnonzero(grid_local_maxima(g))
     if idx.size > max_refine:
         idx = np.sort(idx[np.argsort(g[idx])[::-1][:max_refine]])
