@@ -157,3 +157,15 @@ def true_from_mean_kernel(M, e, tol=1e-15, max_iter=50):
     Ew = np.mod(E + np.pi, _TWO_PI) - np.pi
     beta = np.sqrt((1.0 + e) / (1.0 - e))
     return 2.0 * np.arctan(beta * np.tan(0.5 * Ew)) + (E - Ew)
+
+
+def mean_from_true_kernel(nu, e):
+    """:func:`mean_from_true` for ONE eccentricity ``e`` (a float in [0, 1), validated by the caller):
+    the same operations (``eccentric_from_true`` then Kepler's equation), without the per-call checks of e.
+
+    Kernel: inputs not checked (the caller validates them)."""
+    e = float(e)
+    nu = np.asarray(nu, dtype=float)
+    nw = np.mod(nu + np.pi, _TWO_PI) - np.pi
+    E = 2.0 * np.arctan(np.sqrt((1.0 - e) / (1.0 + e)) * np.tan(0.5 * nw)) + (nu - nw)
+    return E - e * np.sin(E)

@@ -82,7 +82,7 @@ import numpy as np
 from ...constants import J2, MU_EARTH, R_EARTH
 from ...errors import ConvergenceError, InvalidInputError, UnreachableTargetError
 from ...orbit.elements import mean_motion
-from ...orbit.kepler import mean_from_true, true_from_mean, wrap_2pi
+from ...orbit.kepler import mean_from_true_kernel, true_from_mean_kernel, wrap_2pi
 from ...orbit.secular import kappa_j2
 from ...relative.control import gamma_kernel
 from ...relative.roe import check_chief
@@ -310,8 +310,8 @@ def eccentric_opportunities_kernel(
         de_target = np.array([np.cos(w), np.sin(w)])  # any direction: take the apse line
     wx, wy = float(de_target[0]), float(de_target[1])
     Mf = M0 + n * window_s
-    th0 = w + float(true_from_mean(M0, e))
-    thf = w + float(true_from_mean(Mf, e))
+    th0 = w + float(true_from_mean_kernel(M0, e))
+    thf = w + float(true_from_mean_kernel(Mf, e))
     info = {"solver": solver, "iterations": None, "fallback": False}
     theta = None
     if solver == "newton":
@@ -330,7 +330,7 @@ def eccentric_opportunities_kernel(
             theta = None
     if theta is None:
         theta = _eq41_bracketing(th0, thf, e, w, wx, wy, samples_per_orbit, iters)
-    M = mean_from_true(theta - w, e)
+    M = mean_from_true_kernel(theta - w, e)
     t = (M - M0) / n
     keep = (t >= -1e-9) & (t <= window_s * (1 + 1e-12))
     if info["iterations"] is not None:

@@ -44,7 +44,7 @@ import numpy as np
 
 from ...errors import ConvergenceError, UnreachableTargetError
 from ...orbit.elements import mean_motion
-from ...orbit.kepler import mean_from_true, true_from_mean, wrap_2pi
+from ...orbit.kepler import mean_from_true_kernel, true_from_mean_kernel, wrap_2pi
 from ...orbit.secular import kappa_j2
 from ...relative.roe import check_chief
 from ...relative.stm import u_rate_kernel
@@ -117,11 +117,11 @@ def opportunities_kernel(chief, di_target, window_s, layer):
     if layer == "kepler-eccentric":
         a, e, w, M0 = chief[0], chief[1], chief[4], chief[5]
         n = float(mean_motion(a))
-        th0 = w + float(true_from_mean(M0, e))
-        thf = w + float(true_from_mean(M0 + n * window_s, e))
+        th0 = w + float(true_from_mean_kernel(M0, e))
+        thf = w + float(true_from_mean_kernel(M0 + n * window_s, e))
         j = np.arange(np.ceil((th0 - ideal) / np.pi - 1e-12), np.floor((thf - ideal) / np.pi + 1e-12) + 1)
         th = ideal + j * np.pi
-        t = (mean_from_true(th - w, e) - M0) / n
+        t = (mean_from_true_kernel(th - w, e) - M0) / n
         keep = (t >= -1e-9) & (t <= window_s * (1 + 1e-12))
         return np.clip(t[keep], 0.0, window_s), th[keep], np.zeros(int(keep.sum()), int)
     udot = float(u_rate_kernel(chief[0], chief[1], chief[2]))

@@ -30,7 +30,7 @@ from ...constants import MU_EARTH
 from ...errors import InvalidInputError
 from ...orbit.elements import check_elements, state_cartesian_to_elements, state_elements_to_cartesian
 from ...orbit.frames import rtn_matrix
-from ...orbit.kepler import true_from_mean_kernel
+from ...orbit.kepler import mean_from_true_kernel, true_from_mean_kernel
 from ...orbit.secular import propagate_mean_j2
 from ...relative import control_input_matrix, roe_from_elements, roe_jacobian_wrt_kind, stm
 from ...relative.control import gamma_elements_kernel
@@ -198,15 +198,8 @@ class ImpulseResponse:
         def alpha(t):
             return true_from_mean_kernel(M0 + Mdot * np.asarray(t, dtype=float), e)
 
-        beta = np.sqrt((1.0 - e) / (1.0 + e))
-
-        def t_of(a):
-            # orbit.kepler.mean_from_eccentric(eccentric_from_true(a, e), e) without the per-call checks of e
-            # (validated with the chief): the same operations, the same numbers
-            a = np.asarray(a, dtype=float)
-            aw = np.mod(a + np.pi, 2.0 * np.pi) - np.pi
-            E = 2.0 * np.arctan(beta * np.tan(0.5 * aw)) + (a - aw)
-            return (E - e * np.sin(E) - M0) / Mdot
+        def t_of(a):  # (e validated with the chief: the kernel, without per-call checks)
+            return (mean_from_true_kernel(a, e) - M0) / Mdot
 
         return alpha, t_of
 
