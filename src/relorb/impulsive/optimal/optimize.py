@@ -314,8 +314,7 @@ def optimize(
     try:
         try:
             # the 6-variable dual form is ~1.5x faster on large grids; the primal form is the fallback
-            # (clarabel's KKT refinement off: ~20 % faster here; the exchange and the polish certify)
-            sol = solve_fixed_epochs(B_grid, b, formulation="dual", tol=first_tol, kkt_refinement=False)
+            sol = solve_fixed_epochs(B_grid, b, formulation="dual", tol=first_tol)
         except ConvergenceError:
             sol = solve_fixed_epochs(B_grid, b, formulation="primal")
     except UnreachableTargetError as exc:

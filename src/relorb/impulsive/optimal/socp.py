@@ -93,9 +93,7 @@ def _scaled(B, b):
     return Bs, bs / vs, row, vs, bn
 
 
-def solve_fixed_epochs(
-    B, b, *, tol=1e-10, max_iter=200, formulation="primal", kkt_refinement=True
-) -> EpochSolution:
+def solve_fixed_epochs(B, b, *, tol=1e-10, max_iter=200, formulation="primal") -> EpochSolution:
     """Minimum sum of impulse magnitudes that reaches ``b`` with impulses at fixed epochs (Eq. 18-19).
 
     Parameters
@@ -111,11 +109,6 @@ def solve_fixed_epochs(
         "primal": variables (s_k, dv_k) with (s_k, dv_k) in SOC(4), K + 3K unknowns, m equality rows.
         "dual": the 6-variable dual  max b^T lam  s.t. |B_k^T lam| <= 1  (K SOC rows); the impulses are
         clarabel's cone multipliers. Same optimum; used in the benchmark.
-    kkt_refinement : bool
-        clarabel's iterative refinement of its KKT solves (default on). Off, a solve of a few hundred
-        epochs takes ~20 % less time, its result still checked as every one is (status, and for
-        ``AlmostSolved`` our residual / gap / cone checks): ``optimize`` uses it for its first grid solve,
-        which only starts the exchange and the polish (they certify the plan).
 
     Returns an :class:`EpochSolution`. Raises :class:`UnreachableTargetError` if no impulses at these
     epochs reach ``b`` (primal infeasible), :class:`ConvergenceError` (with the partial solution)
@@ -143,7 +136,6 @@ def solve_fixed_epochs(
     settings.tol_gap_abs = tol
     settings.tol_gap_rel = tol
     settings.max_iter = max_iter
-    settings.iterative_refinement_enable = bool(kkt_refinement)
     c = d + 1  # cone size
 
     if formulation == "primal":
