@@ -86,7 +86,7 @@ def _optimum(reconf, naive, grid, primer_grid=None, initial_epochs=None):
     )
 
 
-def combined_plan(reconf, plan, naive=False):
+def combined_plan(reconf, plan, naive=False, response=None):
     """The closed-form plan with its cross-track part moved onto the triplet's epochs (issue 13 item 2).
 
     A burn that does in-plane and cross-track work at one epoch costs ``sqrt(dv_T^2 + dv_N^2)``, less than
@@ -96,15 +96,16 @@ def combined_plan(reconf, plan, naive=False):
     for each pair, the linear system of all six ROE through the layer's ``B(t) = Phi(t_f, t) Gamma(t)``
     (Eqs. 5/8/12, 10/13: the J2 coupling included) is solved for the three tangential and two
     cross-track components. The cheapest pair that reaches the target within the plan's tolerance is
-    returned, or None when none is cheaper than ``plan`` (or the plan has no two parts).
+    returned, or None when none is cheaper than ``plan`` (or the plan has no two parts). ``response``: the
+    layer's :class:`~.optimal.response.ImpulseResponse` of ``reconf`` if the caller has it.
     """
     if reconf.control != "all":
         return None
     tan = [m for m in plan.maneuvers if m.dv_rtn_mps[1] != 0.0 and m.dv_rtn_mps[2] == 0.0]
     if len(tan) != 3 or len(plan.maneuvers) < 4:
         return None
-    layer = layer_of(reconf.model, naive)
-    response = ImpulseResponse(reconf.chief, reconf.window_s, layer)
+    if response is None:
+        response = ImpulseResponse(reconf.chief, reconf.window_s, layer_of(reconf.model, naive))
     t = np.array([m.t_s for m in tan])
     B = response.matrix(t)  # (3, 6, 3)
     droe = np.asarray(reconf.droe, dtype=float)
@@ -176,14 +177,17 @@ def plan_reconfiguration(
             if scheme == "closed-form":
                 raise
             cf_error = str(exc)
+    # one response of the layer for the combined plan, the bound's primer scan and the optimum (its
+    # validated chief and its J2 coupling's matrices built once)
+    response = ImpulseResponse(reconf.chief, reconf.window_s, layer) if cf is not None else None
     if cf is not None and scheme == "auto":
-        comb = combined_plan(reconf, cf, naive)
+        comb = combined_plan(reconf, cf, naive, response)
         if comb is not None:
             cf = comb
     pgrid = None
     if cf is not None:
         # the primer scan's matrices B(t), shared by the bound and (if needed) the optimum's certificate
-        pgrid = PrimerGrid(ImpulseResponse(reconf.chief, reconf.window_s, layer), BOUND_PER_ORBIT)
+        pgrid = PrimerGrid(response, BOUND_PER_ORBIT)
         # auto needs the certified bound only if it can certify the closed form (bound >= total / (1 + mg))
         needed = cf.total_dv_mps / (1.0 + mg) / (1.0 + 1e-6) if scheme == "auto" else None
         tb = true_lower_bound(

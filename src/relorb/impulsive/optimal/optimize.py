@@ -298,6 +298,8 @@ def optimize(
     pgrid = primer_grid
     if pgrid is None or not _same_response(pgrid, response, per_orbit):
         pgrid = PrimerGrid(response, per_orbit)  # B(t) on the primer scan, computed once for every step
+    else:
+        response = pgrid.response  # the same response: its validated chief and J2 coupling built once
     # the initial epochs: uniform in the burn anomaly (mean anomaly for the near-circular layers, true
     # anomaly for the others, so an eccentric orbit's perigee passes are sampled as densely as the rest)
     alpha, t_of = response.angle_coordinate()
