@@ -61,13 +61,33 @@ from .roe import check_chief
 MODELS = ("j2", "j2-near-circular", "j2-near-circular-as-printed", "kepler")
 
 
+#: :func:`_j2_terms` of scalar chiefs already evaluated (the impulsive layer's B(t) asks for one chief's
+#: terms at every evaluation); cleared beyond :data:`_J2_TERMS_MAX` entries.
+_J2_TERMS_CACHE: dict = {}
+_J2_TERMS_MAX = 256
+
+
 def _j2_terms(a, e, i, j2):
     """n, kappa, eta and the Eq. 6 shorthands P, Q, S, T, E, F, G of a chief.
 
     ``a, e, i`` are Python floats or broadcast arrays: the same expressions (numpy ufuncs, which round
     a float exactly as an array element, and products instead of ``**``) serve :func:`stm`'s scalar
-    and vectorised paths bit for bit. Returns a tuple ``(n, kappa, eta, P, Q, S, T, E, F, G)``.
+    and vectorised paths bit for bit. Returns a tuple ``(n, kappa, eta, P, Q, S, T, E, F, G)``. The
+    terms of scalar ``a, e, i, j2`` are computed once (immutable numpy scalars, kept by value).
     """
+    if np.ndim(a) == 0 and np.ndim(e) == 0 and np.ndim(i) == 0 and np.ndim(j2) == 0:
+        key = (float(a), float(e), float(i), float(j2))
+        hit = _J2_TERMS_CACHE.get(key)
+        if hit is None:
+            hit = _j2_terms_of(a, e, i, j2)
+            if len(_J2_TERMS_CACHE) >= _J2_TERMS_MAX:
+                _J2_TERMS_CACHE.clear()
+            _J2_TERMS_CACHE[key] = hit
+        return hit
+    return _j2_terms_of(a, e, i, j2)
+
+
+def _j2_terms_of(a, e, i, j2):
     eta = np.sqrt(1.0 - e * e)
     ci, si = np.cos(i), np.sin(i)
     ci2 = ci * ci
@@ -177,6 +197,30 @@ def stm_elements_kernel(a, e, i, w, tau, model, j2=J2):
 
 
 _EYE6 = np.eye(6)
+
+
+def stm_apply_kernel(a, e, i, w, tau, model, G, j2=J2):
+    """``Phi @ G`` for :func:`stm_elements_kernel`'s ``Phi`` (..., 6, 6) and ``G`` (..., 6, k), without
+    forming ``Phi``: Phi is the identity but for the few entries of Eq. 5 / 8 / 12 (``_stm_entries``), so
+    only its rows with such entries combine rows of G (e.g. Eq. 12: row 1 gets ``-3/2 dM`` times row 0).
+    The same products and sums as the matrix product (in another order: equal to round-off). ``G`` is
+    overwritten with the result and returned.
+
+    Kernel: inputs not checked (the caller validates them).
+    """
+    rows: dict = {}
+    for (r, col), v in _stm_entries(a, e, i, w, tau, model, j2):
+        rows.setdefault(r, {})[col] = np.asarray(v)[..., None]
+    new = {}
+    for r, cols in rows.items():
+        acc = cols[r] * G[..., r, :] if r in cols else G[..., r, :]
+        for col, v in cols.items():
+            if col != r:
+                acc = acc + v * G[..., col, :]
+        new[r] = acc
+    for r, acc in new.items():
+        G[..., r, :] = acc
+    return G
 
 
 def check_stm_model(model):
