@@ -45,7 +45,7 @@ from ..orbit.secular import secular_rates_j2, secular_rates_j2_kernel
 from ..relative import mean_argument_of_latitude_rate, roe_jacobian_wrt_kind, stm, tau_from_delta_u
 from ..relative.control import control_input_matrix_kernel, gamma_elements_kernel
 from ..relative.roe import check_chief, qns_jacobian_kernel
-from ..relative.stm import check_stm_model, kepler_drift_kernel, stm_elements_kernel, stm_kernel
+from ..relative.stm import check_stm_model, stm_apply_kernel, stm_elements_kernel, stm_kernel
 from ..scenarios import ScenarioFile, load_scenario
 from .layers import LAYERS, ROW_SETS, SCENARIO_MODELS, Layer, check_layer
 
@@ -117,14 +117,15 @@ def chief_at_kernel(c, t, flow, rates=None):
 def _effects(c, t, window_s, gamma_model, stm_model, rates):
     """``Phi(t_f, t) Gamma(t)`` (k, 6, 3) at the chief ``c + rates t`` (validated (6,) chief, t (k,)).
 
-    The Keplerian STM (Eq. 12) is the identity but for ``Phi[1, 0] = -3/2 n tau``: its product is that
-    row operation on Gamma, without the (k, 6, 6) matrices (the eccentric layer's B in every hot loop)."""
-    if stm_model == "kepler" and gamma_model != "quasi-nonsingular":
-        _, gamma = _effect_factors(c, t, window_s, gamma_model, None, rates)
-        gamma[:, 1, :] += kepler_drift_kernel(c[0], window_s - t)[:, None] * gamma[:, 0, :]
-        return gamma
-    phi, gamma = _effect_factors(c, t, window_s, gamma_model, stm_model, rates)
-    return phi @ gamma
+    The STMs (Eqs. 5, 8, 12) are the identity but for a few entries: their product is applied as row
+    operations on Gamma (``relative.stm.stm_apply_kernel``), without the (k, 6, 6) matrices (B in every hot
+    loop of the impulsive layer)."""
+    ck = c + rates * t[:, None]
+    if gamma_model == "quasi-nonsingular":
+        G = _gamma_of_burns(c, ck, gamma_model)
+        return stm_apply_kernel(ck[:, 0], ck[:, 1], ck[:, 2], ck[:, 4], window_s - t, stm_model, G)
+    _, gamma = _effect_factors(c, t, window_s, gamma_model, None, rates)
+    return stm_apply_kernel(c[0], c[1], c[2], ck[:, 4], window_s - t, stm_model, gamma)
 
 
 def _effect_factors(c, t, window_s, gamma_model, stm_model, rates):

@@ -35,7 +35,7 @@ from ...orbit.secular import propagate_mean_j2
 from ...relative import control_input_matrix, roe_from_elements, roe_jacobian_wrt_kind, stm
 from ...relative.control import gamma_elements_kernel
 from ...relative.roe import check_chief, qns_jacobian_kernel
-from ...relative.stm import kepler_drift_kernel, stm_elements_kernel, stm_kernel
+from ...relative.stm import stm_apply_kernel
 from ..layers import Layer, check_layer
 from ..problem import burn_effects_kernel, chief_rates_kernel
 
@@ -216,18 +216,15 @@ class ImpulseResponse:
             return self.matrix(t), t
         ck = c + rates * t[:, None]
         w = ck[:, 4]
+        # the STM applied as row operations on Gamma, as problem.burn_effects_kernel does
         if layer.gamma == "quasi-nonsingular":
-            phi = stm_kernel(ck, self.window_s - t, layer.stm)
             # Eq. 13 carried to the Eq. 4 set, as relative.control does for "quasi-nonsingular"
             G = gamma_elements_kernel(c[0], c[1], c[2], w, w + a, "eccentric")
             G = qns_jacobian_kernel(ck, "eccentric") @ G
-            B = phi @ G
-        elif layer.stm == "kepler":  # Eq. 12: a row operation on Gamma (as problem.burn_effects_kernel)
-            B = gamma_elements_kernel(c[0], c[1], c[2], w, w + a, layer.gamma)
-            B[:, 1, :] += kepler_drift_kernel(c[0], self.window_s - t)[:, None] * B[:, 0, :]
+            B = stm_apply_kernel(ck[:, 0], ck[:, 1], ck[:, 2], w, self.window_s - t, layer.stm, G)
         else:
-            phi = stm_elements_kernel(c[0], c[1], c[2], w, self.window_s - t, layer.stm)
-            B = phi @ gamma_elements_kernel(c[0], c[1], c[2], w, w + a, layer.gamma)
+            G = gamma_elements_kernel(c[0], c[1], c[2], w, w + a, layer.gamma)
+            B = stm_apply_kernel(c[0], c[1], c[2], w, self.window_s - t, layer.stm, G)
         if self.axes != (0, 1, 2):
             B[..., [j for j in range(3) if j not in self.axes]] = 0.0
         return B, t
