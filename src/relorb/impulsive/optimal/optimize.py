@@ -333,6 +333,7 @@ def optimize(
     polished = None
     tries = 0
     it = 0
+    added = np.zeros(0)  # epochs the exchange steps added (local maxima of |p|)
     for it in range(max_iter + 1):
         lam = full_dual(sol.dual)
         # exchange steps scan |p| with the refined local maxima only (a lower estimate of max|p|);
@@ -370,10 +371,12 @@ def optimize(
         # exchange step: epochs at the local maxima of |p| that may be active, plus current burns
         # (monotone exchange: the current burn epochs are kept, so the cost never increases; the
         # new epochs are the local maxima of the current |p| that may become active)
+        # The maxima added by the earlier steps are kept too: with a degenerate multiplier (several duals
+        # of the same cost, e.g. one burn at an exact epoch) a step that dropped them could bring back a
+        # multiplier it had cut off, and the steps cycled between two epoch sets without closing the gap.
         burns = np.linalg.norm(sol.dv, axis=1) > burn_threshold * sol.cost
-        cand = dedupe_epochs(
-            np.concatenate([epochs[burns], mx.t_s[mx.norm >= 1.0 - exchange_margin]]), dt_merge
-        )
+        added = np.concatenate([added, mx.t_s[mx.norm >= 1.0 - exchange_margin]])
+        cand = dedupe_epochs(np.concatenate([epochs[burns], added]), dt_merge)
         new_sol = solve_fixed_epochs(response.matrix(cand)[:, list(idx)], b)
         solves += 1
         epochs, sol = cand, new_sol
