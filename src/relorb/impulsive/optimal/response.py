@@ -32,7 +32,7 @@ from ...orbit.elements import check_elements, state_cartesian_to_elements, state
 from ...orbit.frames import rtn_matrix
 from ...orbit.kepler import mean_from_true_kernel, true_from_mean_kernel
 from ...orbit.secular import propagate_mean_j2
-from ...relative import control_input_matrix, roe_from_elements, roe_jacobian_wrt_kind, stm
+from ...relative import control_input_matrix, roe_from_elements, stm
 from ...relative.control import gamma_elements_kernel
 from ...relative.roe import check_chief, qns_jacobian_kernel
 from ...relative.stm import stm_apply_kernel
@@ -163,8 +163,10 @@ class ImpulseResponse:
         of the window's end (secular J2 flow, as :meth:`full_j2` moves it), computed once."""
         jac = self.__dict__.get("_qns_to_kind")
         if jac is None:
-            cf = self.full_j2().chief_at([self.window_s])[0]
-            jac = roe_jacobian_wrt_kind(cf, "quasi-nonsingular", self.kind)
+            # relative.roe_jacobian_wrt_kind(cf, "quasi-nonsingular", kind) = inv(J_kind) @ J_qns with J_qns
+            # the identity, from the validated chief (no checks again)
+            c, rates = self.full_j2()._kernel_chief()
+            jac = np.linalg.inv(qns_jacobian_kernel(c + rates * self.window_s, self.kind))
             object.__setattr__(self, "_qns_to_kind", jac)
         return jac.copy()
 
