@@ -206,8 +206,8 @@ def coupling_effects_kernel(chief, t_s, window_s, spec, rates_j2=None, factors=N
 
     ``factors``: ``(Phi, Gamma)`` of the layer's own model at the same burns (``burn_factors_kernel``), if
     already built. For the near-circular layers the coupling's chief (secular J2) and Gamma (Eq. 10) are
-    the layer's, so Gamma is reused; so is Phi when it is the same matrix (the J2 layer with a circular
-    chief: Eq. 5 at e = 0 is what ``"j2"`` evaluates, bit for bit, ``relative/stm.py``).
+    the layer's, so Gamma is reused (Eq. 5 is applied to it as row operations, as :func:`_effects` does:
+    the coupling built afresh, bit for bit).
 
     Kernel: inputs not checked (the caller validates them).
     """
@@ -216,11 +216,11 @@ def coupling_effects_kernel(chief, t_s, window_s, spec, rates_j2=None, factors=N
     if spec.kind == "quasi-nonsingular":
         if factors is None:
             return _effects(chief, t, window_s, spec.gamma, "j2", rates)
-        phi, gamma = factors
-        if not (spec.stm == "j2-near-circular" and chief[1] == 0.0):
-            ck = chief + rates * t[:, None]
-            phi = stm_elements_kernel(chief[0], chief[1], chief[2], ck[:, 4], window_s - t, "j2")
-        return phi @ gamma
+        # Gamma reused; Eq. 5 applied to it as _effects does (row operations, relative.stm.stm_apply_kernel),
+        # so the coupling is the one built afresh bit for bit
+        ck = chief + rates * t[:, None]
+        G = np.array(factors[1], dtype=float)  # a copy: stm_apply_kernel overwrites it
+        return stm_apply_kernel(chief[0], chief[1], chief[2], ck[:, 4], window_s - t, "j2", G)
     # the real (J2) chief, whatever the layer; Phi_J2 carried to the layer's set as j2_stm_in_kind
     #  does (J_f^-1 Phi J_0 with J = qns_jacobian_kernel, the Jacobian of the set w.r.t. Eq. 4), for all burns
     # at once
