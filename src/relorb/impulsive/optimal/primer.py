@@ -319,7 +319,7 @@ def primer_maxima(
         lo = ag[np.maximum(ir - 1, 0)]
         hi = ag[np.minimum(ir + 1, ag.size - 1)]
         az, fz = _zoom_max(f, lo, hi, rounds=rounds)
-        tz = np.clip(response.angle_coordinate()[1](az), 0.0, response.window_s)
+        tz = np.clip(grid.response.angle_coordinate()[1](az), 0.0, grid.response.window_s)
         # a refined point never does worse than its grid point
         better = fz >= g[ir]
         t_ref[ref] = np.where(better, tz, tg[ir])
