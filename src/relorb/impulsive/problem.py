@@ -45,7 +45,7 @@ from ..orbit.secular import secular_rates_j2, secular_rates_j2_kernel
 from ..relative import mean_argument_of_latitude_rate, roe_jacobian_wrt_kind, stm, tau_from_delta_u
 from ..relative.control import control_input_matrix_kernel, gamma_elements_kernel
 from ..relative.roe import check_chief, qns_jacobian_kernel
-from ..relative.stm import check_stm_model, stm_elements_kernel, stm_kernel
+from ..relative.stm import check_stm_model, stm_apply_kernel, stm_elements_kernel, stm_kernel
 from ..scenarios import ScenarioFile, load_scenario
 from .layers import LAYERS, ROW_SETS, SCENARIO_MODELS, Layer, check_layer
 
@@ -115,23 +115,31 @@ def chief_at_kernel(c, t, flow, rates=None):
 
 
 def _effects(c, t, window_s, gamma_model, stm_model, rates):
-    """``Phi(t_f, t) Gamma(t)`` (k, 6, 3) at the chief ``c + rates t`` (validated (6,) chief, t (k,))."""
-    phi, gamma = _effect_factors(c, t, window_s, gamma_model, stm_model, rates)
-    return phi @ gamma
+    """``Phi(t_f, t) Gamma(t)`` (k, 6, 3) at the chief ``c + rates t`` (validated (6,) chief, t (k,)).
+
+    The STMs (Eqs. 5, 8, 12) are the identity but for a few entries: their product is applied as row
+    operations on Gamma (``relative.stm.stm_apply_kernel``), without the (k, 6, 6) matrices (B in every hot
+    loop of the impulsive layer)."""
+    ck = c + rates * t[:, None]
+    if gamma_model == "quasi-nonsingular":
+        G = _gamma_of_burns(c, ck, gamma_model)
+        return stm_apply_kernel(ck[:, 0], ck[:, 1], ck[:, 2], ck[:, 4], window_s - t, stm_model, G)
+    _, gamma = _effect_factors(c, t, window_s, gamma_model, None, rates)
+    return stm_apply_kernel(c[0], c[1], c[2], ck[:, 4], window_s - t, stm_model, gamma)
 
 
 def _effect_factors(c, t, window_s, gamma_model, stm_model, rates):
-    """The two factors of :func:`_effects`: ``Phi(t_f, t)`` (k, 6, 6) and ``Gamma(t)`` (k, 6, 3)."""
+    """The two factors of :func:`_effects`: ``Phi(t_f, t)`` (k, 6, 6) and ``Gamma(t)`` (k, 6, 3);
+    ``stm_model`` None: ``(None, Gamma)`` (element-wise gamma models only)."""
     ck = c + rates * t[:, None]
     if gamma_model == "quasi-nonsingular":
-        return stm_kernel(ck, window_s - t, stm_model), control_input_matrix_kernel(ck, gamma_model)
+        return stm_kernel(ck, window_s - t, stm_model), _gamma_of_burns(c, ck, gamma_model)
     # a, e, i have zero rates in both chief flows (ck[:, :3] equals c[:3] bit for bit): the kernels
     # take them as scalars, argp and M per burn
     a, e, i, w, M = c[0], c[1], c[2], ck[:, 4], ck[:, 5]
     angle = w + M if gamma_model == "near-circular" else w + true_from_mean_kernel(M, e)
-    return stm_elements_kernel(a, e, i, w, window_s - t, stm_model), gamma_elements_kernel(
-        a, e, i, w, angle, gamma_model
-    )
+    gamma = gamma_elements_kernel(a, e, i, w, angle, gamma_model)
+    return (None if stm_model is None else stm_elements_kernel(a, e, i, w, window_s - t, stm_model)), gamma
 
 
 def burn_effects(chief, t_s, window_s, layer, stm_model=None):
@@ -198,8 +206,8 @@ def coupling_effects_kernel(chief, t_s, window_s, spec, rates_j2=None, factors=N
 
     ``factors``: ``(Phi, Gamma)`` of the layer's own model at the same burns (``burn_factors_kernel``), if
     already built. For the near-circular layers the coupling's chief (secular J2) and Gamma (Eq. 10) are
-    the layer's, so Gamma is reused; so is Phi when it is the same matrix (the J2 layer with a circular
-    chief: Eq. 5 at e = 0 is what ``"j2"`` evaluates, bit for bit, ``relative/stm.py``).
+    the layer's, so Gamma is reused (Eq. 5 is applied to it as row operations, as :func:`_effects` does:
+    the coupling built afresh, bit for bit).
 
     Kernel: inputs not checked (the caller validates them).
     """
@@ -208,11 +216,11 @@ def coupling_effects_kernel(chief, t_s, window_s, spec, rates_j2=None, factors=N
     if spec.kind == "quasi-nonsingular":
         if factors is None:
             return _effects(chief, t, window_s, spec.gamma, "j2", rates)
-        phi, gamma = factors
-        if not (spec.stm == "j2-near-circular" and chief[1] == 0.0):
-            ck = chief + rates * t[:, None]
-            phi = stm_elements_kernel(chief[0], chief[1], chief[2], ck[:, 4], window_s - t, "j2")
-        return phi @ gamma
+        # Gamma reused; Eq. 5 applied to it as _effects does (row operations, relative.stm.stm_apply_kernel),
+        # so the coupling is the one built afresh bit for bit
+        ck = chief + rates * t[:, None]
+        G = np.array(factors[1], dtype=float)  # a copy: stm_apply_kernel overwrites it
+        return stm_apply_kernel(chief[0], chief[1], chief[2], ck[:, 4], window_s - t, "j2", G)
     # the real (J2) chief, whatever the layer; Phi_J2 carried to the layer's set as j2_stm_in_kind
     #  does (J_f^-1 Phi J_0 with J = qns_jacobian_kernel, the Jacobian of the set w.r.t. Eq. 4), for all burns
     # at once
@@ -220,7 +228,22 @@ def coupling_effects_kernel(chief, t_s, window_s, spec, rates_j2=None, factors=N
     cf = chief + rates * window_s
     phi = stm_elements_kernel(chief[0], chief[1], chief[2], ck[:, 4], window_s - t, "j2")
     phi = np.linalg.solve(qns_jacobian_kernel(cf, spec.kind), phi @ qns_jacobian_kernel(ck, spec.kind))
-    return phi @ control_input_matrix_kernel(ck, spec.gamma)
+    return phi @ _gamma_of_burns(chief, ck, spec.gamma)
+
+
+def _gamma_of_burns(c, ck, gamma_model):
+    """``relative.control.control_input_matrix_kernel(ck, gamma_model)`` for the chiefs ``ck`` (k, 6) of ONE
+    validated chief ``c`` (6,) along its flow (a, e, i constant): Kepler's equation by the one-e kernel and,
+    for ``"quasi-nonsingular"``, the Jacobian of Eq. 11 to Eq. 4 by its kernel (the public path inverts the
+    identity Jacobian of Eq. 4 and checks the chief again), the same numbers."""
+    if gamma_model == "near-circular":
+        return control_input_matrix_kernel(ck, gamma_model)
+    w = ck[:, 4]
+    angle = w + true_from_mean_kernel(ck[:, 5], c[1])
+    G = gamma_elements_kernel(c[0], c[1], c[2], w, angle, gamma_model)
+    if gamma_model == "quasi-nonsingular":
+        G = qns_jacobian_kernel(ck, "eccentric") @ G
+    return G
 
 
 @dataclass(frozen=True, eq=False)
@@ -308,10 +331,22 @@ class Reconfiguration:
         # (chief and window were validated at construction)
         return stm_kernel(self.chief, self.window_s, self.layer.precompensation_stm)
 
+    def _memo(self, name, compute):
+        """``compute()`` once per state of the (frozen) fields it depends on: the value is kept with the
+        bytes of chief, roe0, roef and window_s it was computed from (an array changed in place is seen)
+        and a copy returned, so the planners may ask for the targets as often as they like."""
+        key = (self.chief.tobytes(), self.roe0.tobytes(), self.roef.tobytes(), self.window_s, self.model)
+        memo = self.__dict__.setdefault("_memo_cache", {})
+        hit = memo.get(name)
+        if hit is None or hit[0] != key:
+            hit = (key, np.asarray(compute(), dtype=float))
+            memo[name] = hit
+        return hit[1].copy()
+
     @property
     def droe(self) -> np.ndarray:
         """Pre-compensated change of Eq. 15: ``roe_f - Phi(t_f, t_0) roe_0`` (dimensionless)."""
-        return self.roef - self.precompensation_stm @ self.roe0
+        return self._memo("droe", lambda: self.roef - self.precompensation_stm @ self.roe0)
 
     @property
     def droe_m(self) -> np.ndarray:
@@ -321,6 +356,9 @@ class Reconfiguration:
     def droe_j2(self) -> np.ndarray:
         """``roe_f - Phi_J2(t_f, t_0) roe_0`` with the full J2 STM in the model's ROE set (for the
         coupling)."""
+        return self._memo("droe_j2", self._droe_j2)
+
+    def _droe_j2(self):
         if (
             self.kind == "quasi-nonsingular"
         ):  # Phi_J2 in its own set (the chief was validated at construction)

@@ -285,6 +285,7 @@ def primer_maxima(
     certify=True,
     min_fraction=0.0,
     rounds=6,
+    grid_norms=None,
 ) -> PrimerMaxima:
     """All local maxima of |p(t)| = |B(t)^T dual| on [0, t_f], refined to continuous time.
 
@@ -295,27 +296,30 @@ def primer_maxima(
     maxima below ``min_fraction`` of the largest are reported with their grid values, not refined.
     With ``certify`` the global maximum ``max_norm`` is the certified upper estimate of
     :meth:`PrimerGrid.certified_max` (>= every |p| in the window), so a weak-duality bound divided by it
-    is a true bound.
+    is a true bound. ``grid_norms``: ``grid.norms(dual)`` if the caller has it already.
     """
     lam = np.asarray(dual, dtype=float)
     if grid is None:
         grid = PrimerGrid(response, per_orbit)
 
-    def f(t):
-        return np.linalg.norm(primer_vector(response, lam, t), axis=1)
+    def f(a):
+        return grid._f_alpha(lam, a)[0]
 
-    tg = grid.t_s
-    g = grid.norms(lam)
+    tg, ag = grid.t_s, grid.alpha
+    g = grid.norms(lam) if grid_norms is None else np.asarray(grid_norms, dtype=float)
     idx = np.flatnonzero(grid_local_maxima(g))
     if idx.size > max_refine:
         idx = np.sort(idx[np.argsort(g[idx])[::-1][:max_refine]])
     ref = g[idx] >= min_fraction * float(np.max(g[idx]))
     t_ref, f_ref = tg[idx].copy(), g[idx].copy()
     if np.any(ref):
+        # zoomed in the grid's anomaly (``ImpulseResponse.matrix_at_angle``: t(alpha) is closed form, so
+        # an eccentric chief's B needs no Kepler iteration), then carried to t
         ir = idx[ref]
-        lo = tg[np.maximum(ir - 1, 0)]
-        hi = tg[np.minimum(ir + 1, tg.size - 1)]
-        tz, fz = _zoom_max(f, lo, hi, rounds=rounds)
+        lo = ag[np.maximum(ir - 1, 0)]
+        hi = ag[np.minimum(ir + 1, ag.size - 1)]
+        az, fz = _zoom_max(f, lo, hi, rounds=rounds)
+        tz = np.clip(grid.response.angle_coordinate()[1](az), 0.0, grid.response.window_s)
         # a refined point never does worse than its grid point
         better = fz >= g[ir]
         t_ref[ref] = np.where(better, tz, tg[ir])

@@ -30,12 +30,12 @@ from ...constants import MU_EARTH
 from ...errors import InvalidInputError
 from ...orbit.elements import check_elements, state_cartesian_to_elements, state_elements_to_cartesian
 from ...orbit.frames import rtn_matrix
-from ...orbit.kepler import eccentric_from_true, mean_from_eccentric, true_from_mean_kernel
+from ...orbit.kepler import mean_from_true_kernel, true_from_mean_kernel
 from ...orbit.secular import propagate_mean_j2
 from ...relative import control_input_matrix, roe_from_elements, stm
 from ...relative.control import gamma_elements_kernel
 from ...relative.roe import check_chief, qns_jacobian_kernel
-from ...relative.stm import stm_elements_kernel, stm_kernel
+from ...relative.stm import stm_apply_kernel
 from ..layers import Layer, check_layer
 from ..problem import burn_effects_kernel, chief_rates_kernel
 
@@ -149,6 +149,27 @@ class ImpulseResponse:
             object.__setattr__(self, "_kc", cached)
         return cached
 
+    def full_j2(self):
+        """The ``"j2"`` response (Eq. 5 + the Eq. 4 control matrix at any e) of the same chief and window,
+        built once: the plans' J2 coupling is measured through it (``result.build_plan``)."""
+        full = self.__dict__.get("_full_j2")
+        if full is None:
+            full = self if self.model == "j2" else ImpulseResponse(self.chief, self.window_s, "j2")
+            object.__setattr__(self, "_full_j2", full)
+        return full
+
+    def qns_to_kind_final(self):
+        """The Jacobian (6, 6) carrying quasi-nonsingular ROE (Eq. 4) to this model's ROE set at the chief
+        of the window's end (secular J2 flow, as :meth:`full_j2` moves it), computed once."""
+        jac = self.__dict__.get("_qns_to_kind")
+        if jac is None:
+            # relative.roe_jacobian_wrt_kind(cf, "quasi-nonsingular", kind) = inv(J_kind) @ J_qns with J_qns
+            # the identity, from the validated chief (no checks again)
+            c, rates = self.full_j2()._kernel_chief()
+            jac = np.linalg.inv(qns_jacobian_kernel(c + rates * self.window_s, self.kind))
+            object.__setattr__(self, "_qns_to_kind", jac)
+        return jac.copy()
+
     def matrix(self, t_s):
         """B(t) = Phi(t_f, t) Gamma(t), (K, 6, 3) in 1/(m/s); t in [0, window_s].
 
@@ -179,8 +200,8 @@ class ImpulseResponse:
         def alpha(t):
             return true_from_mean_kernel(M0 + Mdot * np.asarray(t, dtype=float), e)
 
-        def t_of(a):
-            return (mean_from_eccentric(eccentric_from_true(np.asarray(a, dtype=float), e), e) - M0) / Mdot
+        def t_of(a):  # (e validated with the chief: the kernel, without per-call checks)
+            return (mean_from_true_kernel(a, e) - M0) / Mdot
 
         return alpha, t_of
 
@@ -197,15 +218,15 @@ class ImpulseResponse:
             return self.matrix(t), t
         ck = c + rates * t[:, None]
         w = ck[:, 4]
+        # the STM applied as row operations on Gamma, as problem.burn_effects_kernel does
         if layer.gamma == "quasi-nonsingular":
-            phi = stm_kernel(ck, self.window_s - t, layer.stm)
             # Eq. 13 carried to the Eq. 4 set, as relative.control does for "quasi-nonsingular"
             G = gamma_elements_kernel(c[0], c[1], c[2], w, w + a, "eccentric")
             G = qns_jacobian_kernel(ck, "eccentric") @ G
+            B = stm_apply_kernel(ck[:, 0], ck[:, 1], ck[:, 2], w, self.window_s - t, layer.stm, G)
         else:
-            phi = stm_elements_kernel(c[0], c[1], c[2], w, self.window_s - t, layer.stm)
             G = gamma_elements_kernel(c[0], c[1], c[2], w, w + a, layer.gamma)
-        B = phi @ G
+            B = stm_apply_kernel(c[0], c[1], c[2], w, self.window_s - t, layer.stm, G)
         if self.axes != (0, 1, 2):
             B[..., [j for j in range(3) if j not in self.axes]] = 0.0
         return B, t
