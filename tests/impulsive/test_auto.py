@@ -136,6 +136,24 @@ def test_true_bound_maximum_of_p_agrees_with_dense_sampling():
         assert dense >= 1.0 - 1e-3  # and the refinement found the maximum, not a looser one
 
 
+def test_a_single_cross_track_burn_is_certified_by_the_stationary_primer():
+    """Test 7 (eccentric, out-of-plane): the closed form's one cross-track burn is optimal, but the
+    primer-of-plan equations leave the multiplier undetermined (one equation for the two di rows) and their
+    minimum-norm solution bounded it 2.4 % low, so auto computed the optimum (~20 ms). With |p| stationary at
+    the burn added the bound meets the plan, and the bound is still true (never above the optimum)."""
+    r = Reconfiguration.from_scenario("chernick2018-test7")
+    cf = closed_form(r)
+    assert len(cf.maneuvers) == 1
+    tb = true_lower_bound(r.chief, r.droe, r.window_s, r.model, ROW_SETS[r.control], plan=cf)
+    assert tb.which == "primer-of-plan-stationary"
+    opt = optimize_reconfiguration(r)
+    assert opt.success
+    assert tb.bound_mps <= opt.cost_mps * (1 + OPT_TOL)
+    assert tb.bound_mps >= cf.total_dv_mps * (1 - 1e-9)
+    auto = plan_reconfiguration(r, scheme="auto")
+    assert auto.info["scheme_used"] == "closed-form" and auto.total_dv_mps == cf.total_dv_mps
+
+
 def test_schemes_and_max_gap_are_checked():
     r = Reconfiguration.from_scenario("chernick2018-test1")
     with pytest.raises(InvalidInputError, match="unknown scheme"):

@@ -16,6 +16,7 @@ candidate multipliers are tried instead, each giving a true bound whatever its q
 | ``de`` | ``(0, 0, d(de)) / ||d(de)||`` | the ``||d(de)||/2`` term of Eq. 22 / 21 |
 | ``di`` | ``(0, 0, 0, 0, d(di)) / ||d(di)||`` | the single-burn cross-track bound |
 | ``primer-of-plan`` | least squares ``B(t_k)^T lam = dv_k / |dv_k|`` at the plan's burns | the plan itself when it is optimal |
+| ``primer-of-plan-stationary`` | the same with ``d|p|/dt = 0`` at interior burns, when the first leaves ``lam`` undetermined | an optimal plan of few burns (e.g. one cross-track burn) |
 | ``in+out`` | the best in-plane and out-of-plane ones, each scaled to max|p| = 1, weighted by their bounds | ``sqrt(LB_in^2 + LB_out^2)`` (Minkowski) |
 
 The maximum of ``|p(t)|`` is taken over the continuous window: an UPPER estimate of it by branch and
@@ -38,6 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..constants import MU_EARTH
 from ..relative.roe import check_chief
 from .layers import check_layer
 from .optimal.primer import PrimerGrid
@@ -48,6 +50,29 @@ from .optimal.response import ImpulseResponse
 #: sample per 2 deg. ``auto`` scans the certified optimum on the same grid, so B(t) is computed once for
 #: both; the branch and bound of the certified max|p| makes the grid's density a matter of speed only.
 BOUND_PER_ORBIT = 180
+
+
+#: Half-step [s] of the central difference of B(t) in the ``primer-of-plan-stationary`` candidate (a
+#: candidate only: any multiplier gives a true bound, so this step sets its quality, not the bound's rigour).
+STATIONARY_DT_S = 1.0
+
+
+def _stationary_primer(B_of, t, dv, nrm, keep, inner, rows, A, rhs, chief):
+    """The ``primer-of-plan`` equations ``B(t_k)^T lam = u_k`` leave ``lam`` undetermined (rank below the
+    number of controlled rows, e.g. one cross-track burn: one equation for the two di rows); the optimum's
+    primer also has ``|p|`` stationary at its interior burns, ``u_k . d/dt (B(t_k)^T lam) = 0`` ([CD18]
+    App. A: |p| has a maximum of 1 there), so these rows (scaled by 1 / n to the units of p) are added and
+    the system solved again. Returns the multiplier (6,) or None."""
+    tk, uk = t[inner], dv[inner] / nrm[inner, None]
+    dB = (B_of(tk + STATIONARY_DT_S) - B_of(tk - STATIONARY_DT_S))[:, list(rows), :] / (2.0 * STATIONARY_DT_S)
+    n = float(np.sqrt(MU_EARTH / float(chief[0]) ** 3))
+    S = np.einsum("kjc,kc->kj", dB, uk) / n  # (k, r): u_k . dp/dt (t_k) / n
+    sol = np.linalg.lstsq(np.vstack([A, S]), np.concatenate([rhs, np.zeros(len(tk))]), rcond=None)[0]
+    if not (np.all(np.isfinite(sol)) and np.any(sol)):
+        return None
+    lam = np.zeros(6)
+    lam[list(rows)] = sol
+    return lam
 
 
 @dataclass(frozen=True)
@@ -126,12 +151,18 @@ def true_lower_bound(
             B = B_of(t[keep])[:, list(rows), :]  # (k, r, 3)
             A = np.transpose(B, (0, 2, 1)).reshape(-1, len(rows))  # rows: p_j(t_k) = B_kj^T lam
             rhs = (dv[keep] / nrm[keep, None]).reshape(-1)
-            sol = np.linalg.lstsq(A, rhs, rcond=None)[0]
+            sol, _, rank, _ = np.linalg.lstsq(A, rhs, rcond=None)
             if np.all(np.isfinite(sol)) and np.any(sol):
                 lam = np.zeros(6)
                 lam[list(rows)] = sol
                 names.append("primer-of-plan")
                 lams.append(lam)
+            inner = keep & (t > STATIONARY_DT_S) & (t < window_s - STATIONARY_DT_S)
+            if rank < len(rows) and inner.any():
+                lam = _stationary_primer(B_of, t, dv, nrm, keep, inner, rows, A, rhs, c)
+                if lam is not None:
+                    names.append("primer-of-plan-stationary")
+                    lams.append(lam)
     if not lams:
         return TrueBound(0.0, "none", np.zeros(6), {})
     L = np.array(lams)
