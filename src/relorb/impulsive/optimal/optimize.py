@@ -134,16 +134,21 @@ def _polished(response, idx, b, droe, sol, epochs, mx, pgrid, *, tol, burn_thres
     n_cl = tm.size
     if n_cl == 0:
         return None
+
     # the starts polished: all the clusters (when they can be a basis, n <= m), then a basic subset of
     # them (nonnegative least squares: at most m burns). Every nonnegative combination of burns along p
     # at maxima with |p| = 1 costs the same, so when the optimum is not unique (e.g. |p| = 1 once per
     # orbit) or a cluster is superfluous, a basic one is an optimum as good as any
-    starts = [(tm, wc)] if n_cl <= len(rows) else []
-    basic = _basic_start(response, rows, b, sol.dual, tm)
-    if basic is not None and (n_cl > len(rows) or basic[0].size < n_cl):
-        starts.append(basic)
+    def starts():
+        if n_cl <= len(rows):
+            yield tm, wc
+        # the basic start is computed only when the first is not certified (or there is none)
+        basic = _basic_start(response, rows, b, sol.dual, tm)
+        if basic is not None and (n_cl > len(rows) or basic[0].size < n_cl):
+            yield basic
+
     bmax = float(np.max(np.abs(b)))
-    for t_start, c_start in starts:
+    for t_start, c_start in starts():
         lam, tau, c, ok = kkt_polish(response, rows, b, sol.dual, t_start, c_start)
         if not ok:
             continue

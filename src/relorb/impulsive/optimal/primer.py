@@ -386,27 +386,40 @@ class PrimerCheck:
         return fields_json(self)
 
 
+def burn_probe_epochs(response: ImpulseResponse, t_burns):
+    """The epochs :func:`check_primer_conditions` evaluates p at: the burns ``t_burns`` (N,) s, then
+    the burns +h and -h (h = 1e-4 of the period, clipped to the window), (3N,) s."""
+    tb = np.atleast_1d(np.asarray(t_burns, dtype=float))
+    h = 1e-4 * response.period_s
+    w = response.window_s
+    return np.concatenate([tb, np.clip(tb + h, 0.0, w), np.clip(tb - h, 0.0, w)])
+
+
 def check_primer_conditions(
-    response: ImpulseResponse, dual, t_burns, dv_burns, *, tol=1e-5, per_orbit=360, maxima=None
+    response: ImpulseResponse, dual, t_burns, dv_burns, *, tol=1e-5, per_orbit=360, maxima=None, probe_B=None
 ) -> PrimerCheck:
     """Check Lawden/Prussing's conditions ([CD18] App. A) for burns and a multiplier.
 
     ``t_burns`` (N,) s, ``dv_burns`` (N, 3) m/s, ``dual`` (6,) m/s. Holds when
     ``max|p| <= 1 + tol``, ``| |p(t_k)| - 1 | <= tol`` and the burns point along ``p``
     (angle <= sqrt(tol) rad); the slope condition is implied at interior burns (reported).
-    ``maxima``: the :func:`primer_maxima` of ``dual`` if already computed.
+    ``maxima``: the :func:`primer_maxima` of ``dual`` if already computed; ``probe_B``: B (3N, 6, 3) at
+    :func:`burn_probe_epochs` of the burns if the caller has it (``result.finish_result`` shares it with
+    the plan's assembly).
     """
     lam = np.asarray(dual, dtype=float)
     tb = np.atleast_1d(np.asarray(t_burns, dtype=float))
     dv = np.asarray(dv_burns, dtype=float).reshape(-1, 3)
     mx = primer_maxima(response, lam, per_orbit=per_orbit) if maxima is None else maxima
     if tb.size:
-        h = 1e-4 * response.period_s
-        tp = np.clip(tb + h, 0.0, response.window_s)
-        tm = np.clip(tb - h, 0.0, response.window_s)
-        # p at the burns and at +-h around them: one evaluation of B
-        p_all = primer_vector(response, lam, np.concatenate([tb, tp, tm]))
+        t_all = burn_probe_epochs(response, tb)
         n = tb.size
+        tp, tm = t_all[n : 2 * n], t_all[2 * n :]
+        # p at the burns and at +-h around them: one evaluation of B
+        if probe_B is None:
+            p_all = primer_vector(response, lam, t_all)
+        else:
+            p_all = np.einsum("kij,i->kj", probe_B, lam)
         p = p_all[:n]
         pn = np.linalg.norm(p, axis=1)
         cosang = np.einsum("kj,kj->k", p, dv) / np.maximum(pn * np.linalg.norm(dv, axis=1), 1e-300)

@@ -11,7 +11,7 @@ import numpy as np
 from ...errors import ConvergenceError, InvalidOrbitError
 from ...orbit.kepler import wrap_2pi
 from ..plan import Maneuver, ManeuverPlan, OptimumInfo
-from .primer import PrimerCheck, check_primer_conditions, primer_vector
+from .primer import PrimerCheck, burn_probe_epochs, check_primer_conditions, primer_vector
 
 
 def optimum_tolerance_m(droe_m) -> float:
@@ -110,16 +110,18 @@ def build_plan(
     details,
     droe_j2=None,
     dual_bound_mps=None,
+    B=None,
 ):
     """ManeuverPlan of burns (t, dv) through ``response`` (reached, residual, J2 coupling).
 
     ``coupling_m`` = a (reached through the full J2 STM - droe_j2), all six ROE, in the model's ROE set
-    (as ``impulsive.closed_form.planner``; ``droe_j2`` defaults to ``droe``)."""
+    (as ``impulsive.closed_form.planner``; ``droe_j2`` defaults to ``droe``). ``B``: ``response.matrix(t)``
+    (k, 6, 3) if the caller has it (in the order of ``t``)."""
     a = float(response.chief[0])
     order = np.argsort(t)
     t, dv = np.asarray(t, dtype=float)[order], np.asarray(dv, dtype=float).reshape(-1, 3)[order]
     if t.size:
-        B = response.matrix(t)
+        B = response.matrix(t) if B is None else np.asarray(B, dtype=float)[order]
         reached = np.einsum("kij,kj->i", B, dv)
         u = wrap_2pi(response.angle(t))
     else:
@@ -201,8 +203,11 @@ def finish_result(
     is read from it)."""
     cost = float(np.sum(np.linalg.norm(dv_b, axis=1)))
     bound = certified_bound(lam, droe, mx)
+    # B at the burns and around them (the primer conditions' slopes) by one evaluation, shared with the plan
+    t_b = np.atleast_1d(np.asarray(t_b, dtype=float))
+    probe_B = response.matrix(burn_probe_epochs(response, t_b)) if t_b.size else None
     cond = check_primer_conditions(
-        response, lam, t_b, dv_b, tol=max(tol, 1e-6) * 10, per_orbit=per_orbit, maxima=mx
+        response, lam, t_b, dv_b, tol=max(tol, 1e-6) * 10, per_orbit=per_orbit, maxima=mx, probe_B=probe_B
     )
     info = OptimumInfo(
         dual_bound_mps=bound,
@@ -223,6 +228,7 @@ def finish_result(
         details=(info,),
         droe_j2=droe_j2,
         dual_bound_mps=bound,
+        B=None if probe_B is None else probe_B[: t_b.size],
     )
     tp = mx.grid_t_s
     gap_ok = cost == 0.0 or (cost - bound) <= 10 * max(tol, 1e-9) * cost
