@@ -46,7 +46,7 @@ from ..problem import Reconfiguration, chief_at
 from .cleanup import clean_plan, dedupe_epochs, flat_fraction
 from .iterative import primer_iterative
 from .polish import kkt_polish
-from .primer import PrimerGrid, primer_maxima
+from .primer import PrimerGrid, grid_local_maxima, primer_maxima
 from .response import ImpulseResponse
 from .result import OptimalResult, certified_bound, finish_result
 from .socp import solve_fixed_epochs
@@ -193,6 +193,54 @@ def _basic_start(response, rows, b, lam_rows, t):
     return (t[on], cn[on]) if np.any(on) else None
 
 
+#: Every CUT_STEP-th epoch of the initial grid (and the warm-start epochs) start the constraint generation
+#: of its SOCP (:func:`_grid_optimum`). Measured with ``benchmarks/bench_auto.py --against`` (the ``auto``
+#: fallbacks, same plans): 4 -> 0.85-1.03x, 8 -> 0.79-0.90x, 12 -> 0.80-0.92x of solving the whole grid.
+CUT_STEP = 8
+#: Constraint-generation rounds at most; then the whole grid is solved at once.
+CUT_ROUNDS = 4
+
+
+def _grid_optimum(B, b, tol, warm=None):
+    """The optimum of the fixed-epoch SOCP on ALL the epochs of ``B`` (K, m, d), by constraint generation
+    on its dual (max b^T lam s.t. |B_k^T lam| <= 1): solved on every :data:`CUT_STEP`-th epoch and the
+    ``warm`` ones (a mask), then the epochs where |p| = |B_k^T lam| > 1 + tol (the local maxima of |p|
+    among them, with their neighbours) are added and it is solved again, until |p| <= 1 + tol on every
+    epoch of the grid. Then the subset's optimum is the grid's (to ``tol``): its multiplier is dual
+    feasible on the whole grid and its plan is a plan on the grid, at the same cost. clarabel's cost grows
+    with the number of cones (~2 us per cone and iteration), so two or three solves on ~40-70 epochs
+    cost less than one on ~210.
+
+    Returns ``(solution, mask of the epochs solved on, number of SOCP solves)``. After :data:`CUT_ROUNDS`
+    rounds, or when a subset's solve fails (a subset may miss directions the grid has: only the whole grid
+    may declare the target unreachable), the whole grid is solved (its errors are raised)."""
+    K = B.shape[0]
+    on = np.zeros(K, dtype=bool)
+    on[::CUT_STEP] = True
+    on[-1] = True
+    if warm is not None:
+        on |= warm
+    solves = 0
+    for _ in range(CUT_ROUNDS):
+        if np.all(on):
+            break
+        solves += 1
+        try:
+            sol = solve_fixed_epochs(B[on], b, formulation="dual", tol=tol)
+        except (ConvergenceError, UnreachableTargetError):
+            break
+        g = np.linalg.norm(np.einsum("kij,i->kj", B, sol.dual), axis=1)
+        viol = (g > 1.0 + tol) & ~on
+        if not np.any(viol):
+            return sol, on, solves
+        v = np.flatnonzero(viol & grid_local_maxima(g))
+        if v.size == 0:
+            v = np.flatnonzero(viol)
+        on[np.clip(np.concatenate([v - 1, v, v + 1]), 0, K - 1)] = True
+    on[:] = True
+    return solve_fixed_epochs(B, b, formulation="dual", tol=tol), on, solves + 1
+
+
 def optimize(
     chief,
     droe,
@@ -230,7 +278,8 @@ def optimize(
     model : a layer of ``impulsive.layers.LAYERS`` ("j2-near-circular" Eq. 8/10, "kepler-eccentric"
         Eq. 12/13, "j2" Eq. 5 + Eq. 7, "kepler-near-circular" Eq. 12/10).
     rows : "all", "in-plane" ([0..3]), "out-of-plane" ([4, 5]) or indices: the ROE to reach.
-    grid : number of candidate epochs of the initial SOCP (uniform in the burn anomaly, ends included).
+    grid : number of candidate epochs of the initial SOCP (uniform in the burn anomaly, ends included),
+        solved by constraint generation (:func:`_grid_optimum`: its optimum over all of them).
     method : "convex" (grid SOCP + exchange refinement) or "primer-iterative" (Appendix A scheme).
     refine : move the burns to the local maxima of |p| and re-solve until the certificate closes.
     tol : relative optimality gap (cost vs dual bound) and primer-condition tolerance.
@@ -317,19 +366,21 @@ def optimize(
         extra = extra[np.isfinite(extra) & (extra >= 0.0) & (extra <= response.window_s)]
         epochs = np.concatenate([epochs, extra])
     epochs = dedupe_epochs(epochs, 1e-9 * response.period_s)
+    warm = None if initial_epochs is None else np.isin(epochs, extra)
     B_grid = response.matrix(epochs)[:, list(idx)]
     try:
         try:
-            # the 6-variable dual form is ~1.5x faster on large grids; the primal form is the fallback
-            sol = solve_fixed_epochs(B_grid, b, formulation="dual", tol=first_tol)
+            # the 6-variable dual form is ~1.5x faster on large grids; the primal form is the fallback.
+            # The grid's optimum by constraint generation: the epochs it was solved on go on
+            sol, on, solves = _grid_optimum(B_grid, b, first_tol, warm)
+            epochs = epochs[on]
         except ConvergenceError:
-            sol = solve_fixed_epochs(B_grid, b, formulation="primal")
+            sol, solves = solve_fixed_epochs(B_grid, b, formulation="primal"), 1
     except UnreachableTargetError as exc:
         raise UnreachableTargetError(
             f"{exc} (row numbers count the controlled ROE {list(idx)}; impulse axes "
             f"{''.join('RTN'[j] for j in response.axes)}, model {response.model})"
         ) from None
-    solves = 1
     grid_cost = sol.cost
     dt_merge = 1e-7 * response.period_s
     history = []
