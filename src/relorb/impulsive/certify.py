@@ -57,7 +57,7 @@ BOUND_PER_ORBIT = 180
 STATIONARY_DT_S = 1.0
 
 
-def _stationary_primer(B_of, t, dv, nrm, keep, inner, rows, A, rhs, chief):
+def _stationary_primer(B_of, t, dv, nrm, inner, rows, A, rhs, chief):
     """The ``primer-of-plan`` equations ``B(t_k)^T lam = u_k`` leave ``lam`` undetermined (rank below the
     number of controlled rows, e.g. one cross-track burn: one equation for the two di rows); the optimum's
     primer also has ``|p|`` stationary at its interior burns, ``u_k . d/dt (B(t_k)^T lam) = 0`` ([CD18]
@@ -159,7 +159,7 @@ def true_lower_bound(
                 lams.append(lam)
             inner = keep & (t > STATIONARY_DT_S) & (t < window_s - STATIONARY_DT_S)
             if rank < len(rows) and inner.any():
-                lam = _stationary_primer(B_of, t, dv, nrm, keep, inner, rows, A, rhs, c)
+                lam = _stationary_primer(B_of, t, dv, nrm, inner, rows, A, rhs, c)
                 if lam is not None:
                     names.append("primer-of-plan-stationary")
                     lams.append(lam)

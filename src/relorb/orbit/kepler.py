@@ -100,7 +100,11 @@ def true_from_eccentric(E, e):
 
 def eccentric_from_true(nu, e):
     """Eccentric anomaly from true anomaly (rad), continuous in nu (same revolution)."""
-    e = _check_e(e)
+    return _eccentric_from_true_kernel(nu, _check_e(e))
+
+
+def _eccentric_from_true_kernel(nu, e):
+    """:func:`eccentric_from_true` without the check of ``e`` (a float in [0, 1))."""
     nu = np.asarray(nu, dtype=float)
     beta = np.sqrt((1.0 - e) / (1.0 + e))
     E = 2.0 * np.arctan(beta * np.tan(0.5 * wrap_pi(nu)))
@@ -165,7 +169,5 @@ def mean_from_true_kernel(nu, e):
 
     Kernel: inputs not checked (the caller validates them)."""
     e = float(e)
-    nu = np.asarray(nu, dtype=float)
-    nw = np.mod(nu + np.pi, _TWO_PI) - np.pi
-    E = 2.0 * np.arctan(np.sqrt((1.0 - e) / (1.0 + e)) * np.tan(0.5 * nw)) + (nu - nw)
+    E = _eccentric_from_true_kernel(nu, e)
     return E - e * np.sin(E)

@@ -105,15 +105,6 @@ def _j2_terms_of(a, e, i, j2):
     )
 
 
-def kepler_drift_kernel(a, tau):
-    """The one entry of Eq. 12 off the identity, ``Phi[1, 0] = -3/2 dM`` with ``dM = n tau`` (floats or
-    arrays that broadcast).
-
-    Kernel: inputs not checked (the caller validates them)."""
-    n = np.sqrt(MU_EARTH / np.power(a, 3))
-    return -1.5 * n * tau
-
-
 def _stm_entries(a, e, i, w, tau, model, j2):
     """The entries of Eq. 5 / 8 / 12 that differ from the identity: a list of ``((row, col), value)``.
 
@@ -124,7 +115,8 @@ def _stm_entries(a, e, i, w, tau, model, j2):
     Eq. 8: rows 1, 2-3 and 5 keep their kappa S / rotation terms only).
     """
     if model == "kepler":
-        return [((1, 0), kepler_drift_kernel(a, tau))]
+        n = np.sqrt(MU_EARTH / np.power(a, 3))
+        return [((1, 0), -1.5 * n * tau)]  # Eq. 12: -3/2 dM, dM = n tau
     if model != "j2":
         e = 0.0 * e  # Eq. 5 at e = 0 (and Eq. 8)
     n, k, eta, P, Q, S, T, E, F, G = _j2_terms(a, e, i, j2)
