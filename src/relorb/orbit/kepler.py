@@ -104,7 +104,9 @@ def eccentric_from_true(nu, e):
 
 
 def _eccentric_from_true_kernel(nu, e):
-    """:func:`eccentric_from_true` without the check of ``e`` (a float in [0, 1))."""
+    """:func:`eccentric_from_true` for ONE eccentricity ``e`` (a float in [0, 1)).
+
+    Kernel: inputs not checked (the caller validates them)."""
     nu = np.asarray(nu, dtype=float)
     beta = np.sqrt((1.0 - e) / (1.0 + e))
     E = 2.0 * np.arctan(beta * np.tan(0.5 * wrap_pi(nu)))
