@@ -280,3 +280,27 @@ def test_auto_returns_the_closed_form_with_a_true_bound_when_the_optimum_fails(m
     assert p.lower_bound_mps == pytest.approx(tb.bound_mps, rel=1e-12)
     assert p.info["gap_pct"] == pytest.approx(100 * (p.total_dv_mps - tb.bound_mps) / tb.bound_mps, rel=1e-9)
     assert p.info["gap_pct"] > 1.0
+
+
+def test_the_optimums_dual_bound_certifies_a_closed_form_the_cheap_bound_cannot():
+    """Issue 13 item 1: the closed form is returned when it is within max_gap of a true lower bound, the
+    cheap one of impulsive.certify or, failing that, the dual bound of the convex problem. On this seeded
+    random case (eccentric, out-of-plane: 6 of 150 cases of the generator behave so) the cheap bound is more
+    than 1 % below the closed form, the optimum only 0.075 % below it: auto returned the optimum with a
+    reason that said "> 1 %" before; now the closed form, that bound and a note naming the optimum."""
+    rng = np.random.default_rng(11)
+    for j in range(6):
+        r = _random_reconfiguration(rng, eccentric=bool(j % 2))
+    cf = closed_form(r)
+    cheap = true_lower_bound(r.chief, r.droe, r.window_s, r.model, ROW_SETS[r.control], plan=cf)
+    assert cheap.success and cf.total_dv_mps > 1.01 * cheap.bound_mps  # the cheap bound cannot certify it
+    opt = optimize_reconfiguration(r)
+    assert opt.success and opt.cost_mps < cf.total_dv_mps <= 1.01 * opt.dual_bound_mps
+    auto = plan_reconfiguration(r, scheme="auto")
+    info = auto.info
+    assert info["scheme_used"] == "closed-form" and auto.total_dv_mps == cf.total_dv_mps
+    assert auto.lower_bound_mps == pytest.approx(opt.dual_bound_mps, rel=1e-6)
+    assert 0.0 < info["gap_pct"] <= 1.0 and "optimum's dual bound" in info["bound_source"]
+    assert "within" in info["reason"] and "> 1 %" not in info["reason"]
+    assert any(n.startswith("the certified optimum costs") for n in auto.notes)
+    _check_auto_against_optimum(r)

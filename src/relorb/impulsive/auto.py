@@ -13,9 +13,11 @@ Eq. 15 target and its ``control`` rows; the optimum's burns may point anywhere (
 bound is the cheap weak-duality bound of :mod:`relorb.impulsive.certify` (which reproduces Eq. 22
 where that is a bound, and is a bound for every e); when the closed form is not certified by it,
 the optimum is computed (warm-started from the closed form's epochs and the maxima of the bound's
-primer, on the bound's own scan of B(t)) and certified by its own dual bound ([CD18] App. A). So the
-plan ``auto`` returns costs at most ``(1 + max_gap)`` times the optimum, and never less than it (the optimum is
-the minimum).
+primer, on the bound's own scan of B(t)) and certified by its own dual bound ([CD18] App. A). That dual
+bound is a true lower bound too: when the closed form is within ``max_gap`` of it, ``auto`` returns the
+closed form after all (with that bound, and a note giving the optimum's cost; 6 of 150 random cases of the
+test generator), else the optimum. So the plan ``auto`` returns costs at most ``(1 + max_gap)`` times the
+optimum, and never less than it (the optimum is the minimum).
 
 Every plan of this module carries ``lower_bound_mps`` (a true bound) and an :class:`AutoInfo`
 record: ``scheme_used, gap_pct, max_gap_pct, bound_source, closed_form_dv_mps, reason`` (JSON keys).
@@ -241,6 +243,27 @@ def plan_reconfiguration(
         return _with(cf, lower_bound=tb.bound_mps, info=info, reconf=reconf, strict=strict)
     plan = opt.plan
     gap = _gap_pct(opt.cost_mps, opt.dual_bound_mps)
+    cf_gap = None if cf is None else _gap_pct(cf.total_dv_mps, opt.dual_bound_mps)
+    if scheme == "auto" and cf_gap is not None and cf_gap <= 100.0 * mg:
+        # the cheap bound could not certify the closed form, the optimum's dual bound (the dual bound of
+        # the convex problem, issue 13 item 1) does: the closed form is returned, the optimum named beside it
+        saving = cf.total_dv_mps - opt.cost_mps
+        info = AutoInfo(
+            scheme_used="closed-form",
+            gap_pct=cf_gap,
+            max_gap_pct=100.0 * mg,
+            bound_source="the optimum's dual bound (weak duality, [CD18] App. A)",
+            closed_form_dv_mps=cf.total_dv_mps,
+            reason=f"the closed form is within {cf_gap:.3g} % of the optimum's dual bound "
+            f"(<= {100 * mg:g} %); its own cheap bound ({tb.which!r}) did not certify it, so the optimum "
+            "was computed to do so",
+        )
+        note = (
+            f"the certified optimum costs {opt.cost_mps:.6g} m/s ({len(plan.maneuvers)} burns), "
+            f"{100 * saving / cf.total_dv_mps:.2g} % less than this closed form: --scheme optimal returns it"
+        )
+        cf = replace(cf, notes=tuple(cf.notes) + (note,))
+        return _with(cf, lower_bound=opt.dual_bound_mps, info=info, reconf=reconf, strict=strict)
     if scheme == "optimal":
         reason = "the certified optimum (--scheme optimal)"
     elif cf is None:
@@ -248,8 +271,8 @@ def plan_reconfiguration(
     else:
         reason = (
             f"the closed form ({cf.total_dv_mps:.6g} m/s) is "
-            f"{_gap_pct(cf.total_dv_mps, opt.dual_bound_mps):.3g} % "
-            f"above the optimum's dual bound (> {100 * mg:g} %): the certified optimum"
+            + ("infinitely" if cf_gap is None else f"{cf_gap:.3g} %")
+            + f" above the optimum's dual bound (> {100 * mg:g} %): the certified optimum"
         )
     info = AutoInfo(
         scheme_used="optimal",
