@@ -43,7 +43,7 @@ from ..orbit.elements import check_elements, mean_motion
 from ..orbit.kepler import mean_from_true, true_from_mean_kernel
 from ..orbit.secular import secular_rates_j2, secular_rates_j2_kernel
 from ..relative import mean_argument_of_latitude_rate, roe_jacobian_wrt_kind, stm, tau_from_delta_u
-from ..relative.control import control_input_matrix_kernel, gamma_elements_kernel
+from ..relative.control import gamma_elements_kernel
 from ..relative.roe import check_chief, qns_jacobian_kernel
 from ..relative.stm import check_stm_model, stm_apply_kernel, stm_elements_kernel, stm_kernel
 from ..scenarios import ScenarioFile, load_scenario
@@ -114,32 +114,28 @@ def chief_at_kernel(c, t, flow, rates=None):
     return c + (chief_rates_kernel(c, flow) if rates is None else rates) * t[..., None]
 
 
-def _effects(c, t, window_s, gamma_model, stm_model, rates):
+def _effects(c, t, window_s, gamma_model, stm_model, rates, nu=None):
     """``Phi(t_f, t) Gamma(t)`` (k, 6, 3) at the chief ``c + rates t`` (validated (6,) chief, t (k,)).
 
     The STMs (Eqs. 5, 8, 12) are the identity but for a few entries: their product is applied as row
     operations on Gamma (``relative.stm.stm_apply_kernel``), without the (k, 6, 6) matrices (B in every hot
-    loop of the impulsive layer)."""
+    loop of the impulsive layer). ``nu``: the burns' true anomalies if the caller has them (see
+    :func:`_gamma_of_burns`)."""
     ck = c + rates * t[:, None]
+    G = _gamma_of_burns(c, ck, gamma_model, nu)
     if gamma_model == "quasi-nonsingular":
-        G = _gamma_of_burns(c, ck, gamma_model)
         return stm_apply_kernel(ck[:, 0], ck[:, 1], ck[:, 2], ck[:, 4], window_s - t, stm_model, G)
-    _, gamma = _effect_factors(c, t, window_s, gamma_model, None, rates)
-    return stm_apply_kernel(c[0], c[1], c[2], ck[:, 4], window_s - t, stm_model, gamma)
+    # a, e, i have zero rates in both chief flows (ck[:, :3] equals c[:3] bit for bit): scalars
+    return stm_apply_kernel(c[0], c[1], c[2], ck[:, 4], window_s - t, stm_model, G)
 
 
 def _effect_factors(c, t, window_s, gamma_model, stm_model, rates):
-    """The two factors of :func:`_effects`: ``Phi(t_f, t)`` (k, 6, 6) and ``Gamma(t)`` (k, 6, 3);
-    ``stm_model`` None: ``(None, Gamma)`` (element-wise gamma models only)."""
+    """The two factors of :func:`_effects`: ``Phi(t_f, t)`` (k, 6, 6) and ``Gamma(t)`` (k, 6, 3)."""
     ck = c + rates * t[:, None]
+    G = _gamma_of_burns(c, ck, gamma_model)
     if gamma_model == "quasi-nonsingular":
-        return stm_kernel(ck, window_s - t, stm_model), _gamma_of_burns(c, ck, gamma_model)
-    # a, e, i have zero rates in both chief flows (ck[:, :3] equals c[:3] bit for bit): the kernels
-    # take them as scalars, argp and M per burn
-    a, e, i, w, M = c[0], c[1], c[2], ck[:, 4], ck[:, 5]
-    angle = w + M if gamma_model == "near-circular" else w + true_from_mean_kernel(M, e)
-    gamma = gamma_elements_kernel(a, e, i, w, angle, gamma_model)
-    return (None if stm_model is None else stm_elements_kernel(a, e, i, w, window_s - t, stm_model)), gamma
+        return stm_kernel(ck, window_s - t, stm_model), G
+    return stm_elements_kernel(c[0], c[1], c[2], ck[:, 4], window_s - t, stm_model), G
 
 
 def burn_effects(chief, t_s, window_s, layer, stm_model=None):
@@ -156,16 +152,17 @@ def burn_effects(chief, t_s, window_s, layer, stm_model=None):
     return burn_effects_kernel(check_chief(chief, spec.kind), t_s, window_s, spec, model)
 
 
-def burn_effects_kernel(c, t_s, window_s, spec, stm_model, rates_j2=None):
+def burn_effects_kernel(c, t_s, window_s, spec, stm_model, rates_j2=None, nu=None):
     """:func:`burn_effects` for a validated chief, a layer description and a checked STM model.
 
     ``rates_j2``: the chief's ``chief_rates_kernel(c, "j2")`` if already computed (used for a J2 flow).
+    ``nu``: the true anomalies (rad) of the chief at ``t_s`` if the caller has them (Eq. 13's layers).
 
     Kernel: inputs not checked (the caller validates them).
     """
     t = np.atleast_1d(np.asarray(t_s, dtype=float))
     rates = rates_j2 if rates_j2 is not None and spec.flow == "j2" else chief_rates_kernel(c, spec.flow)
-    return _effects(c, t, window_s, spec.gamma, stm_model, rates)
+    return _effects(c, t, window_s, spec.gamma, stm_model, rates, nu)
 
 
 def burn_factors_kernel(c, t_s, window_s, spec, stm_model, rates_j2=None):
@@ -231,16 +228,20 @@ def coupling_effects_kernel(chief, t_s, window_s, spec, rates_j2=None, factors=N
     return phi @ _gamma_of_burns(chief, ck, spec.gamma)
 
 
-def _gamma_of_burns(c, ck, gamma_model):
-    """``relative.control.control_input_matrix_kernel(ck, gamma_model)`` for the chiefs ``ck`` (k, 6) of ONE
-    validated chief ``c`` (6,) along its flow (a, e, i constant): Kepler's equation by the one-e kernel and,
-    for ``"quasi-nonsingular"``, the Jacobian of Eq. 11 to Eq. 4 by its kernel (the public path inverts the
-    identity Jacobian of Eq. 4 and checks the chief again), the same numbers."""
-    if gamma_model == "near-circular":
-        return control_input_matrix_kernel(ck, gamma_model)
+def _gamma_of_burns(c, ck, gamma_model, nu=None):
+    """The control matrix Gamma (k, 6, 3) of ``gamma_model`` for the chiefs ``ck`` (k, 6) of ONE validated
+    chief ``c`` (6,) along its flow (a, e, i constant, taken from ``c`` as scalars): Eq. 10 at u = argp + M,
+    or Eq. 13 at the true anomaly (Kepler's equation by the one-e kernel; ``nu``, the burns' true
+    anomalies, if the caller has them: the primer scans work in nu and skip the solve) and, for
+    ``"quasi-nonsingular"``, carried to the Eq. 4 set by the Jacobian kernel of Eq. 11 (the public
+    ``relative.control.control_input_matrix_kernel`` inverts the identity Jacobian of Eq. 4 and checks the
+    chief again): the same numbers."""
     w = ck[:, 4]
-    angle = w + true_from_mean_kernel(ck[:, 5], c[1])
-    G = gamma_elements_kernel(c[0], c[1], c[2], w, angle, gamma_model)
+    if gamma_model == "near-circular":
+        return gamma_elements_kernel(c[0], c[1], c[2], w, w + ck[:, 5], gamma_model)
+    if nu is None:
+        nu = true_from_mean_kernel(ck[:, 5], c[1])
+    G = gamma_elements_kernel(c[0], c[1], c[2], w, w + nu, gamma_model)
     if gamma_model == "quasi-nonsingular":
         G = qns_jacobian_kernel(ck, "eccentric") @ G
     return G

@@ -33,9 +33,7 @@ from ...orbit.frames import rtn_matrix
 from ...orbit.kepler import mean_from_true_kernel, true_from_mean_kernel
 from ...orbit.secular import propagate_mean_j2
 from ...relative import control_input_matrix, roe_from_elements, stm
-from ...relative.control import gamma_elements_kernel
 from ...relative.roe import check_chief, qns_jacobian_kernel
-from ...relative.stm import stm_apply_kernel
 from ..layers import Layer, check_layer
 from ..problem import burn_effects_kernel, chief_rates_kernel
 
@@ -216,17 +214,8 @@ class ImpulseResponse:
         layer = self.layer
         if layer.angle == "mean" or float(c[1]) == 0.0:
             return self.matrix(t), t
-        ck = c + rates * t[:, None]
-        w = ck[:, 4]
-        # the STM applied as row operations on Gamma, as problem.burn_effects_kernel does
-        if layer.gamma == "quasi-nonsingular":
-            # Eq. 13 carried to the Eq. 4 set, as relative.control does for "quasi-nonsingular"
-            G = gamma_elements_kernel(c[0], c[1], c[2], w, w + a, "eccentric")
-            G = qns_jacobian_kernel(ck, "eccentric") @ G
-            B = stm_apply_kernel(ck[:, 0], ck[:, 1], ck[:, 2], w, self.window_s - t, layer.stm, G)
-        else:
-            G = gamma_elements_kernel(c[0], c[1], c[2], w, w + a, layer.gamma)
-            B = stm_apply_kernel(c[0], c[1], c[2], w, self.window_s - t, layer.stm, G)
+        # alpha is the chief's true anomaly at t (t = t(alpha) inverts Kepler's equation): no Kepler solve
+        B = burn_effects_kernel(c, t, self.window_s, layer, layer.stm, rates, nu=a)
         if self.axes != (0, 1, 2):
             B[..., [j for j in range(3) if j not in self.axes]] = 0.0
         return B, t
