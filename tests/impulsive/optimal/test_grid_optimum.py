@@ -12,7 +12,7 @@ from relorb.impulsive.problem import Reconfiguration
 
 
 def _grid(name, control=None, k=211):
-    r = Reconfiguration.from_scenario(name)
+    r = Reconfiguration.from_scenario(name) if isinstance(name, str) else name
     if control is not None:
         r = r.with_(control=control)
     resp = ImpulseResponse(r.chief, r.window_s, layer_of(r.model, False))
@@ -57,3 +57,28 @@ def test_a_subset_that_cannot_reach_the_target_falls_back_to_the_whole_grid():
     sol, on, _ = _grid_optimum(B, b, 1e-9)
     full = solve_fixed_epochs(B, b, formulation="dual", tol=1e-9)
     assert sol.cost == pytest.approx(full.cost, rel=1e-8)
+
+
+def test_accept_stops_at_a_near_optimum_of_the_grid():
+    """``accept`` (the optimum's first iterate, GRID_ACCEPT): the constraint generation stops once |p| <=
+    1 + accept on the grid, and that plan costs at most 1 + accept times the grid's optimum (weak duality).
+    On this seeded random case (near-circular, all rows) the violations shrink 4e-3, 1.2e-3, 1.8e-4, 9.5e-5
+    over the four rounds and the exact path then solves the whole grid: 5 SOCPs instead of 3."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from test_auto import _random_reconfiguration
+
+    rng = np.random.default_rng(99)
+    for j in range(21):
+        r = _random_reconfiguration(rng, bool(j % 2))
+    B, b = _grid(r, k=213)
+    exact, _, n_exact = _grid_optimum(B, b, 1e-9)
+    near, on, n_near = _grid_optimum(B, b, 1e-9, accept=2e-4)
+    assert n_near < n_exact and on.sum() < B.shape[0]
+    g = np.linalg.norm(np.einsum("kij,i->kj", B, near.dual), axis=1)
+    assert 1.0 + 1e-9 < g.max() <= 1.0 + 2e-4  # not the grid's optimum, but within accept of it
+    assert exact.cost <= near.cost <= (1.0 + 2e-4) * exact.cost * (1 + 1e-9)
+    assert near.dual_cost / g.max() <= exact.cost * (1 + 1e-9)  # the scaled multiplier is a true bound
+    assert np.max(np.abs(np.einsum("kij,kj->i", B[on], near.dv) - b)) <= 1e-8 * np.max(np.abs(b))

@@ -10,7 +10,13 @@ from relorb.constants import MU_EARTH
 from relorb.errors import InvalidInputError
 from relorb.impulsive import Reconfiguration
 from relorb.impulsive.optimal.optimize import optimize_reconfiguration
-from relorb.impulsive.optimal.primer import check_primer_conditions, dual_bound, primer_maxima, primer_vector
+from relorb.impulsive.optimal.primer import (
+    CERT_RTOL,
+    check_primer_conditions,
+    dual_bound,
+    primer_maxima,
+    primer_vector,
+)
 from relorb.impulsive.optimal.response import ImpulseResponse, gamma_from_dynamics
 from relorb.impulsive.optimal.socp import solve_fixed_epochs
 
@@ -71,7 +77,11 @@ def test_primer_maxima_not_below_a_dense_scan(seed):
     pd = np.linalg.norm(primer_vector(r, lam, dense), axis=1)
     assert mx.max_norm >= np.max(pd) * (1 - 1e-12)
     assert mx.max_norm <= np.max(pd) * (1 + 1e-4)
-    assert np.linalg.norm(primer_vector(r, lam, [mx.t_max_s])) == pytest.approx(mx.max_norm, rel=1e-12)
+    # max_norm is the certified UPPER estimate, within CERT_RTOL of the best sample, which sits at t_max_s
+    # (seed 775: 1.4e-12 above |p(t_max_s)|, so an equality to 1e-12 was flaky)
+    p_at = float(np.linalg.norm(primer_vector(r, lam, [mx.t_max_s])))
+    assert p_at <= mx.max_norm * (1 + 1e-15)
+    assert mx.max_norm <= p_at * (1 + CERT_RTOL) * (1 + 1e-15)
 
 
 @settings(max_examples=10, deadline=None)

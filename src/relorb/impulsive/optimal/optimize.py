@@ -199,9 +199,16 @@ def _basic_start(response, rows, b, lam_rows, t):
 CUT_STEP = 8
 #: Constraint-generation rounds at most; then the whole grid is solved at once.
 CUT_ROUNDS = 4
+#: The optimum's first iterate: the constraint generation stops once |p| <= 1 + GRID_ACCEPT on the whole
+#: grid (its plan then costs at most 1 + GRID_ACCEPT times the grid's optimum), below the polish threshold
+#: (``polish_gap`` 1e-3), as the exchange steps and the Newton polish refine it to continuous time anyway.
+#: Measured (``benchmarks/bench_auto.py``, 2026-12-22): a random case whose violations shrank 4e-3, 1.2e-3,
+#: 1.8e-4, 9.5e-5 over the four rounds solved the whole 213-epoch grid after them (5 SOCPs); with this it
+#: stops after the third.
+GRID_ACCEPT = 2e-4
 
 
-def _grid_optimum(B, b, tol, warm=None):
+def _grid_optimum(B, b, tol, warm=None, accept=None):
     """The optimum of the fixed-epoch SOCP on ALL the epochs of ``B`` (K, m, d), by constraint generation
     on its dual (max b^T lam s.t. |B_k^T lam| <= 1): solved on every :data:`CUT_STEP`-th epoch and the
     ``warm`` ones (a mask), then the epochs where |p| = |B_k^T lam| > 1 + tol (the local maxima of |p|
@@ -211,9 +218,14 @@ def _grid_optimum(B, b, tol, warm=None):
     with the number of cones (~2 us per cone and iteration), so two or three solves on ~40-70 epochs
     cost less than one on ~210.
 
+    ``accept`` (relative, > tol): stop as soon as |p| <= 1 + accept on the whole grid. The subset's plan
+    then costs at most ``1 + accept`` times the grid's optimum (its multiplier divided by the largest
+    |p| is dual feasible on the grid: weak duality), a near-optimum, not the grid's optimum.
+
     Returns ``(solution, mask of the epochs solved on, number of SOCP solves)``. After :data:`CUT_ROUNDS`
     rounds, or when a subset's solve fails (a subset may miss directions the grid has: only the whole grid
     may declare the target unreachable), the whole grid is solved (its errors are raised)."""
+    stop = tol if accept is None else max(float(accept), tol)
     K = B.shape[0]
     on = np.zeros(K, dtype=bool)
     on[::CUT_STEP] = True
@@ -231,7 +243,7 @@ def _grid_optimum(B, b, tol, warm=None):
             break
         g = np.linalg.norm(np.einsum("kij,i->kj", B, sol.dual), axis=1)
         viol = (g > 1.0 + tol) & ~on
-        if not np.any(viol):
+        if not np.any(viol) or float(np.max(g)) <= 1.0 + stop:
             return sol, on, solves
         v = np.flatnonzero(viol & grid_local_maxima(g))
         if v.size == 0:
@@ -266,6 +278,7 @@ def optimize(
     primer_grid=None,
     first_tol=1e-9,
     initial_epochs=None,
+    grid_accept=GRID_ACCEPT,
 ):
     """Fuel-optimal impulsive plan reaching ``droe`` within ``window_s`` ([CD18] Eqs. 18-19).
 
@@ -295,6 +308,8 @@ def optimize(
     initial_epochs : epochs (s) added to the initial grid (e.g. a closed-form plan's burns and the maxima
         of a multiplier's |p|: a coarse ``grid`` then suffices).
     first_tol : clarabel tolerance of the initial grid SOCP (the exchange steps and the polish refine it).
+    grid_accept : the initial grid SOCP's constraint generation stops once |p| <= 1 + grid_accept on the
+        grid (:func:`_grid_optimum`; None: the grid's exact optimum).
     primer_grid : a :class:`~.primer.PrimerGrid` of the same chief, window, model and axes with
         ``per_orbit`` points per orbit to reuse (e.g. the one of ``impulsive.certify.true_lower_bound``).
 
@@ -372,7 +387,7 @@ def optimize(
         try:
             # the 6-variable dual form is ~1.5x faster on large grids; the primal form is the fallback.
             # The grid's optimum by constraint generation: the epochs it was solved on go on
-            sol, on, solves = _grid_optimum(B_grid, b, first_tol, warm)
+            sol, on, solves = _grid_optimum(B_grid, b, first_tol, warm, accept=grid_accept)
             epochs = epochs[on]
         except ConvergenceError:
             sol, solves = solve_fixed_epochs(B_grid, b, formulation="primal"), 1

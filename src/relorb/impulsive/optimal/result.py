@@ -35,7 +35,7 @@ class OptimalResult:
     | residual_m      | max a|reached - target| over the controlled rows, through the model  | m    |
     | conditions      | :class:`PrimerCheck` of Appendix A at ``plan``                       | -    |
     | unique          | False when many epoch sets are equally good (flat |p| / optimal face)  | -    |
-    | grid_cost_mps   | optimum on the initial grid (before the continuous refinement)        | m/s  |
+    | grid_cost_mps   | first plan, on the grid (within ``grid_accept`` of the grid optimum)   | m/s  |
     | iterations      | refinement (or primer-iteration) steps                                | -    |
     | solves          | SOCP solves                                                           | -    |
     | wall_time_s     | total wall time                                                       | s    |
