@@ -33,13 +33,19 @@ DT_FRACTION = 1e-4
 MAX_NEWTON = 10
 NEWTON_TOL = 1e-12
 STATIONARITY_TOL = 1e-9
+#: Newton gives up once its scaled residual exceeds this multiple of the starting one (the start is outside
+#: the basin; the caller tries its other start or goes on with the exchange). Measured on 40 random ``auto``
+#: cases (2026-12-22): converging runs grew at most 2.3x before falling; the one failure went 0.17 -> 2e3
+#: and wandered for all 10 iterations (~5 ms) before being dropped.
+DIVERGENCE_FACTOR = 1e3
 
 
 def _newton(response, rows, b, lam, tau, c, *, max_iter=MAX_NEWTON):
     """Newton on the optimality conditions above, from ``lam`` (m,), ``tau`` (n,) s, ``c`` (n,) m/s.
 
     Burns at the window ends stay there (no stationarity row). Returns ``(lam, tau, c, converged)``,
-    ``converged`` when the residual of every block is below :data:`NEWTON_TOL` (relative)."""
+    ``converged`` when the residual of every block is below :data:`NEWTON_TOL` (relative); not converged
+    at once when the scaled residual grows past :data:`DIVERGENCE_FACTOR` times the starting one."""
     rows = list(rows)
     W = float(response.window_s)
     inv_n = response.period_s / (2.0 * np.pi)
@@ -56,6 +62,7 @@ def _newton(response, rows, b, lam, tau, c, *, max_iter=MAX_NEWTON):
     nf = free.size
     bn = float(np.linalg.norm(b))
     lam_s, c_s = float(np.linalg.norm(lam)), max(float(np.sum(c)), 1e-300)
+    res0 = None  # the scaled residual at the start (DIVERGENCE_FACTOR)
     for _ in range(max_iter + 1):
         tt = np.concatenate([tau, tau[free] + h, tau[free] - h])
         Ball = response.matrix(np.clip(tt, 0.0, W))[:, rows]  # (n + 2 nf, m, 3)
@@ -97,6 +104,11 @@ def _newton(response, rows, b, lam, tau, c, *, max_iter=MAX_NEWTON):
         F = np.concatenate([F1, F2, F3])
         col = np.concatenate([np.full(m, lam_s), np.full(n, c_s), np.full(nf, inv_n)])
         row = np.concatenate([np.full(m, 1.0 / max(bn, 1e-300)), np.ones(n), np.full(nf, inv_n)])
+        res = float(np.linalg.norm(row * F))
+        if res0 is None:
+            res0 = res
+        elif not res <= DIVERGENCE_FACTOR * res0:  # diverging (or NaN): outside Newton's basin
+            return lam, tau, c, False
         Js = row[:, None] * J * col[None, :]
         try:
             dx = np.linalg.lstsq(Js, -row * F, rcond=None)[0] * col
