@@ -1,7 +1,9 @@
 """Benchmark: ``plan --scheme auto`` vs the closed form and the certified optimum, side by side (issue 13).
 
-For every bundled Chernick scenario (its own ``control`` and ``control = "all"``) and a few seeded random
-reconfigurations (the generator of ``tests/impulsive/test_auto.py``), each in the same run:
+For every bundled Chernick scenario (its own ``control`` and ``control = "all"``) and ``--random`` (20) seeded
+random reconfigurations (the generator of ``tests/impulsive/test_auto.py``), each in the same run (the worst
+case is the target's measure, so the sample is not small: with 6 random cases, the default before
+2026-12-22, the worst fallback was ~29 ms, with 40 ~36 ms on the same machine):
 
 * ``closed``: the closed form alone (``closed_form.planner.plan_reconfiguration``), the paper's scheme;
 * ``auto``: ``impulsive.auto.plan_reconfiguration(scheme="auto")``: closed form + its true bound, and the
@@ -99,6 +101,7 @@ def against(src, args):
     )
     print(f"{'case':28s} {'old ms':>8s} {'new ms':>8s} {'new/old':>7s}  used (old / new)   same dv")
     worst = [0.0, 0.0]
+    paths = {"closed-form": [], "optimal": []}
     for i, (label, r) in enumerate(cases):
         old, new = [], []
         for _ in range(2):
@@ -112,9 +115,19 @@ def against(src, args):
         worst = [max(worst[0], to), max(worst[1], tn)]
         same = abs(float(dv_old) - p.total_dv_mps) <= 1e-6 * p.total_dv_mps
         used = f"{used_old:11s}/ {p.info['scheme_used']:11s}"
+        path = "optimal" if "optimal" in (used_old, p.info["scheme_used"]) else "closed-form"
+        paths[path].append((to, tn))
         print(f"{label:28s} {to:8.2f} {tn:8.2f} {tn / to:7.2f}  {used} {same}")
     w.stdin.close()
     w.wait()
+    for path, rows in paths.items():
+        if rows:
+            q = np.array([n / o for o, n in rows])
+            print(
+                f"auto using {path:11s}: {len(rows):2d} cases, new/old median {np.median(q):.2f} "
+                f"({q.min():.2f}..{q.max():.2f}), worst old {max(o for o, _ in rows):.1f} ms, new "
+                f"{max(n for _, n in rows):.1f} ms"
+            )
     print(
         f"worst auto: old {worst[0]:.1f} ms, new {worst[1]:.1f} ms (target <= {TARGET_MS:g} ms); "
         f"load average now {os.getloadavg()[0]:.1f}"
@@ -124,7 +137,7 @@ def against(src, args):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=7)
-    ap.add_argument("--random", type=int, default=6)
+    ap.add_argument("--random", type=int, default=20)
     ap.add_argument("--cpu", action="store_true", help="time process CPU instead of wall clock")
     ap.add_argument("--against", metavar="SRC", help="another tree's src/ to compare auto with")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
