@@ -6,7 +6,7 @@
 |---|---|---|
 | ``"closed-form"`` | the closed forms of [CD18] Sec. V-VI (``closed_form.planner``), as the paper | ~0.6-9 ms |
 | ``"optimal"`` | the certified convex optimum (``optimal.optimize``) of the same problem | ~17-47 ms |
-| ``"auto"`` | the closed form when it is within ``max_gap`` of a TRUE lower bound, else the optimum | the closed form + the bound (~5-16 ms), or + the optimum (~19-29 ms) |
+| ``"auto"`` | the closed form when it is within ``max_gap`` of a TRUE lower bound, else the optimum | the closed form + the bound (~5-16 ms), or + the optimum (~17-35 ms) |
 
 The "same problem" is the reconfiguration's control layer (``layers.layer_of(model, naive)``), its
 Eq. 15 target and its ``control`` rows; the optimum's burns may point anywhere (RTN). ``auto``'s
