@@ -30,7 +30,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..errors import ConvergenceError, InvalidInputError, UnreachableTargetError
-from .certify import BOUND_PER_ORBIT, true_lower_bound
+from .certify import BOUND_PER_ORBIT, analytic_lower_bound, true_lower_bound
 from .closed_form.planner import plan_reconfiguration as plan_closed_form
 from .layers import ROW_SETS, layer_of
 from .optimal.optimize import optimize
@@ -186,6 +186,21 @@ def plan_reconfiguration(
         comb = combined_plan(reconf, cf, naive, response)
         if comb is not None:
             cf = comb
+        # the near-circular layers: Eq. 22's terms with max|p| in closed form certify most closed forms
+        # without the scan of B(t) (impulsive.certify.analytic_lower_bound)
+        quick = analytic_lower_bound(reconf.chief, reconf.droe, reconf.window_s, layer, rows)
+        gap = None if quick is None else _gap_pct(cf.total_dv_mps, quick.bound_mps)
+        if gap is not None and gap <= 100.0 * mg:
+            info = AutoInfo(
+                scheme_used="closed-form",
+                gap_pct=gap,
+                max_gap_pct=100.0 * mg,
+                bound_source=f"weak duality, multiplier {quick.which!r}, max|p| in closed form "
+                "(impulsive.certify.analytic_lower_bound)",
+                closed_form_dv_mps=cf.total_dv_mps,
+                reason=f"the closed form is within {gap:.3g} % of a true lower bound (<= {100 * mg:g} %)",
+            )
+            return _with(cf, lower_bound=quick.bound_mps, info=info, reconf=reconf, strict=strict)
     pgrid = None
     if cf is not None:
         # the primer scan's matrices B(t), shared by the bound and (if needed) the optimum's certificate

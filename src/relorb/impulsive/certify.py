@@ -41,6 +41,7 @@ import numpy as np
 
 from ..constants import MU_EARTH
 from ..relative.roe import check_chief
+from ..relative.stm import stm_elements_kernel
 from .layers import check_layer
 from .optimal.primer import PrimerGrid
 from .optimal.response import ImpulseResponse
@@ -109,6 +110,58 @@ class TrueBound:
             "dual": [float(x) for x in self.dual],
             "candidates": {k: float(v) for k, v in self.candidates.items()},
         }
+
+
+def analytic_lower_bound(chief, droe, window_s, layer, rows) -> TrueBound | None:
+    """The ``da``, ``dlambda``, ``de`` and ``di`` candidates of the module table with max_t |p(t)| in closed form,
+    for the near-circular layers (Gamma of Eq. 10, the STM of Eq. 8 or Eq. 12): Eq. 22's terms as true
+    bounds, without a scan of B(t). With ``mu = Phi(t_f, t)^T lam`` and Eq. 10,
+
+        n a p = (-2 mu_1 + mu_2 sin u - mu_3 cos u,  2 mu_0 + 2 mu_2 cos u + 2 mu_3 sin u,  mu_4 cos u + mu_5 sin u)
+
+    | candidate | lam | mu | (n a max_t |p|)^2, an upper estimate |
+    |---|---|---|---|
+    | ``da`` | e_0 | e_0 (the da row of Phi is the identity's) | 4 (exact) |
+    | ``dlambda`` | e_1 | mu_0 = Phi_10(tau), mu_1 = 1, mu_4 = Phi_14(tau) | 4 + 4 Phi_10(t_f)^2 + Phi_14(t_f)^2 (both linear in tau = t_f - t: largest at t = 0; above the exact value by Phi_14^2 / (8 (1 + Phi_10^2)) relative at most: (kappa F S / (1.5 n))^2 / 8 <= 1.5e-6 in LEO) |
+    | ``de`` | (0, 0, e_hat) | (mu_2, mu_3) = R(omega_dot tau)^T e_hat, unit: n a p = (sin(u - phi), 2 cos(u - phi), 0) | 4 (exact once the window holds half an orbit) |
+    | ``di`` | (0, 0, 0, 0, i_hat) | mu_0 = Phi_50(tau) lam_5, mu_4 = lam_4 + Phi_54(tau) lam_5, mu_5 = lam_5 | 4 mu_0(t_f)^2 + max(lam_4^2, mu_4(t_f)^2) + lam_5^2 (Cauchy-Schwarz on the cross-track part; mu_0, mu_4 linear in tau) |
+
+    Each maximum is an upper estimate, so each ``lam^T droe / max|p|`` is a true lower bound on every plan
+    (weak duality). Returns the best as a :class:`TrueBound` (``candidates`` all of them), or None for the
+    other layers or when no candidate's rows are controlled with a nonzero target. Units: m/s.
+    """  # noqa: E501 (Markdown table)
+    spec = check_layer(layer)
+    if spec.gamma != "near-circular" or spec.stm not in ("j2-near-circular", "kepler"):
+        return None
+    c = check_chief(chief, spec.kind)
+    a = float(c[0])
+    na = float(np.sqrt(MU_EARTH / a**3)) * a
+    phi = stm_elements_kernel(a, float(c[1]), float(c[2]), float(c[4]), float(window_s), spec.stm)
+    mask = np.zeros(6)
+    mask[list(rows)] = 1.0
+    b = np.asarray(droe, dtype=float) * mask
+
+    def n_a_p_max(name, lam):  # the table's upper estimate of n a max_t |p| for the unit multiplier lam
+        if name == "dlambda":
+            return float(np.sqrt(4.0 + 4.0 * phi[1, 0] ** 2 + phi[1, 4] ** 2))
+        if name == "di":
+            l4, l5 = float(lam[4]), float(lam[5])
+            mu0, mu4 = phi[5, 0] * l5, l4 + phi[5, 4] * l5
+            return float(np.sqrt(4.0 * mu0**2 + max(l4**2, mu4**2) + l5**2))
+        return 2.0  # da, de
+
+    found, best = {}, None
+    for name, idx in (("da", [0]), ("dlambda", [1]), ("de", [2, 3]), ("di", [4, 5])):
+        if all(i in rows for i in idx) and np.any(b[idx]):
+            lam = np.zeros(6)
+            lam[idx] = b[idx] / np.linalg.norm(b[idx])
+            mx = n_a_p_max(name, lam) / na  # max |p| for the unit multiplier (p = B^T lam, B in 1/(m/s))
+            found[name] = float(lam @ b) / mx
+            if best is None or found[name] > found[best[0]]:
+                best = (name, lam / mx)
+    if best is None:
+        return None
+    return TrueBound(found[best[0]], best[0], best[1], found)
 
 
 def true_lower_bound(
