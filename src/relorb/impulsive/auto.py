@@ -145,6 +145,7 @@ def combined_plan(reconf, plan, naive=False, response=None):
         paper_bound_mps=plan.paper_bound_mps,
         details=tuple(plan.details),
         droe_j2=reconf.droe_j2,
+        B=B,
     )
 
 

@@ -31,7 +31,6 @@ from ...errors import InvalidInputError
 from ...orbit.elements import check_elements, state_cartesian_to_elements, state_elements_to_cartesian
 from ...orbit.frames import rtn_matrix
 from ...orbit.kepler import mean_from_true_kernel, true_from_mean_kernel
-from ...orbit.secular import propagate_mean_j2
 from ...relative import control_input_matrix, roe_from_elements, stm
 from ...relative.roe import check_chief, qns_jacobian_kernel
 from ..layers import Layer, check_layer
@@ -115,13 +114,11 @@ class ImpulseResponse:
         return t
 
     def chief_at(self, t_s):
-        """Mean chief elements (K, 6) at the epochs (secular J2 or Kepler flow)."""
+        """Mean chief elements (K, 6) at the epochs (secular J2 or Kepler flow): ``c + rates t`` with the
+        chief validated and its rates computed once (the numbers of ``orbit.secular.propagate_mean_j2``)."""
         t = self._t(t_s)
-        if self.layer.flow == "kepler":
-            out = np.broadcast_to(self.chief, (t.size, 6)).copy()
-            out[:, 5] += self.n * t
-            return out
-        return propagate_mean_j2(self.chief, t)
+        c, rates = self._kernel_chief()
+        return c + rates * t[:, None]
 
     def angle(self, t_s):
         """Burn angle (rad, unwrapped): mean u = omega + M (near-circular) or true theta = omega + nu."""
