@@ -285,11 +285,11 @@ def test_auto_returns_the_closed_form_with_a_true_bound_when_the_optimum_fails(m
 def test_the_optimums_dual_bound_certifies_a_closed_form_the_cheap_bound_cannot():
     """Issue 13 item 1: the closed form is returned when it is within max_gap of a true lower bound, the
     cheap one of impulsive.certify or, failing that, the dual bound of the convex problem. On this seeded
-    random case (eccentric, out-of-plane: 6 of 150 cases of the generator behave so) the cheap bound is more
-    than 1 % below the closed form, the optimum only 0.075 % below it: auto returned the optimum with a
+    random case (eccentric, in-plane: 6 of 150 cases of the generator behaved so) the cheap bound is more
+    than 1 % below the closed form, the optimum only 0.087 % below it: auto returned the optimum with a
     reason that said "> 1 %" before; now the closed form, that bound and a note naming the optimum."""
     rng = np.random.default_rng(11)
-    for j in range(6):
+    for j in range(12):
         r = _random_reconfiguration(rng, eccentric=bool(j % 2))
     cf = closed_form(r)
     cheap = true_lower_bound(r.chief, r.droe, r.window_s, r.model, ROW_SETS[r.control], plan=cf)

@@ -12,6 +12,7 @@ from relorb.impulsive import Reconfiguration, plan_reconfiguration
 from relorb.impulsive.certify import BOUND_PER_ORBIT, analytic_lower_bound, true_lower_bound
 from relorb.impulsive.closed_form.planner import plan_reconfiguration as closed_form
 from relorb.impulsive.layers import ROW_SETS
+from relorb.impulsive.optimal.optimize import optimize_reconfiguration
 from relorb.impulsive.optimal.primer import PrimerGrid
 from relorb.impulsive.optimal.response import ImpulseResponse
 
@@ -52,15 +53,49 @@ def test_closed_form_maxima_are_upper_estimates(seed, layer, orbits):
     assert np.max(np.linalg.norm(np.einsum("kij,i->kj", B, tb.dual), axis=1)) <= 1 + 1e-12
 
 
-def test_only_the_near_circular_layers():
-    r = Reconfiguration.from_scenario("chernick2018-test5")  # kepler-eccentric
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10**6), orbits=st.floats(0.3, 6.0))
+def test_eccentric_cross_track_maxima_are_upper_estimates_and_tight(seed, orbits):
+    """The Keplerian eccentric layer, cross-track rows: max_nu |cos(theta - phi)| / (1 + e cos nu) in closed
+    form (its stationary points), over every direction phi. An upper estimate of a 40001-point scan for any
+    window; within 1e-7 of it once the window holds an orbit (measured worst 3e-8 on 200 cases)."""
+    rng = np.random.default_rng(seed)
+    e, a = rng.uniform(0.01, 0.8), rng.uniform(7e6, 3e7)
+    chief = np.array([a, e, rng.uniform(0.2, 1.5), *rng.uniform(0, 2 * np.pi, 3)])
+    window = orbits * 2 * np.pi / np.sqrt(MU_EARTH / a**3)
+    droe = rng.uniform(-1, 1, 6) * 200.0 / a
+    tb = analytic_lower_bound(chief, droe, window, "kepler-eccentric", (4, 5))
+    assert tb is not None and tb.which in ("di", "di-best")
+    assert tb.candidates["di-best"] >= tb.candidates["di"] and tb.bound_mps == tb.candidates["di-best"]
+    resp = ImpulseResponse(chief, window, "kepler-eccentric")
+    t = np.linspace(0.0, window, 40001)
+    dense = np.max(np.linalg.norm(np.einsum("kij,i->kj", resp.matrix(t), tb.dual), axis=1))
+    assert dense <= 1.0 + 1e-12
+    if orbits >= 1.0:
+        assert dense >= 1.0 - 1e-7
+
+
+def test_eccentric_cross_track_bound_meets_the_optimum():
+    """Test 7 (e = 0.72, one cross-track burn): the best direction's bound is the optimum's cost to 1e-9."""
+    r = Reconfiguration.from_scenario("chernick2018-test7")
+    tb = analytic_lower_bound(r.chief, r.droe, r.window_s, r.model, ROW_SETS[r.control])
+    opt = optimize_reconfiguration(r)
+    assert opt.cost_mps * (1 - 1e-9) <= tb.bound_mps <= opt.cost_mps * (1 + 1e-9)
+
+
+def test_only_the_layers_and_rows_it_knows():
+    r = Reconfiguration.from_scenario("chernick2018-test5")  # kepler-eccentric, in-plane / all
     assert analytic_lower_bound(r.chief, r.droe, r.window_s, r.model, ROW_SETS["all"]) is None
+    assert analytic_lower_bound(r.chief, r.droe, r.window_s, r.model, ROW_SETS["in-plane"]) is None
+    assert analytic_lower_bound(r.chief, r.droe, r.window_s, "j2", ROW_SETS["out-of-plane"]) is None
 
 
-@pytest.mark.parametrize("name", ["chernick2018-test1", "chernick2018-test2", "chernick2018-test4"])
+@pytest.mark.parametrize(
+    "name", ["chernick2018-test1", "chernick2018-test2", "chernick2018-test4", "chernick2018-test7"]
+)
 def test_auto_certifies_the_paper_tests_without_the_scan(name, monkeypatch):
-    """Tests 1, 2 (in-plane) and 4 (out-of-plane): the closed form certified by the closed-form maxima, the
-    same plan as before, a bound within 0.2 % of the scan's (which the scan no longer needs to compute)."""
+    """Tests 1, 2 (in-plane), 4 and 7 (out-of-plane; 7 eccentric): the closed form certified by the
+    closed-form maxima, the same plan as before, a bound within 0.2 % of the scan's (not computed now)."""
     import relorb.impulsive.auto as auto_mod
 
     r = Reconfiguration.from_scenario(name)

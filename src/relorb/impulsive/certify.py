@@ -127,10 +127,15 @@ def analytic_lower_bound(chief, droe, window_s, layer, rows) -> TrueBound | None
     | ``di`` | (0, 0, 0, 0, i_hat) | mu_0 = Phi_50(tau) lam_5, mu_4 = lam_4 + Phi_54(tau) lam_5, mu_5 = lam_5 | 4 mu_0(t_f)^2 + max(lam_4^2, mu_4(t_f)^2) + lam_5^2 (Cauchy-Schwarz on the cross-track part; mu_0, mu_4 linear in tau) |
 
     Each maximum is an upper estimate, so each ``lam^T droe / max|p|`` is a true lower bound on every plan
-    (weak duality). Returns the best as a :class:`TrueBound` (``candidates`` all of them), or None for the
-    other layers or when no candidate's rows are controlled with a nonzero target. Units: m/s.
+    (weak duality). For the Keplerian eccentric layer (Eq. 13 with Eq. 12) with only the cross-track rows
+    controlled, every multiplier has its maximum in closed form (:func:`_eccentric_cross_track_bound`) and
+    the best direction is taken. Returns the best as a :class:`TrueBound` (``candidates`` all of them), or
+    None for the other layers and row sets or when no candidate's rows are controlled with a nonzero
+    target. Units: m/s.
     """  # noqa: E501 (Markdown table)
     spec = check_layer(layer)
+    if spec.gamma == "eccentric" and spec.stm == "kepler" and set(rows) == {4, 5}:
+        return _eccentric_cross_track_bound(check_chief(chief, spec.kind), np.asarray(droe, dtype=float))
     if spec.gamma != "near-circular" or spec.stm not in ("j2-near-circular", "kepler"):
         return None
     c = check_chief(chief, spec.kind)
@@ -162,6 +167,57 @@ def analytic_lower_bound(chief, droe, window_s, layer, rows) -> TrueBound | None
     if best is None:
         return None
     return TrueBound(found[best[0]], best[0], best[1], found)
+
+
+#: Directions of the cross-track multiplier scanned by :func:`_eccentric_cross_track_bound` (each gives a
+#: true bound; a parabola through the best three refines the best).
+CROSS_TRACK_DIRECTIONS = 720
+
+
+def _eccentric_cross_track_bound(c, droe):
+    """The cross-track rows of the Keplerian eccentric layer: for ``lam = (0, 0, 0, 0, cos phi, sin phi)``
+    the STM of Eq. 12 leaves lam unchanged and Eq. 13 gives ``p = (0, 0, eta cos(theta - phi) / (n a f))``,
+    ``theta = omega + nu``, ``f = 1 + e cos nu``. With ``psi = omega - phi``, ``h(nu) = cos(psi + nu) / (1 + e
+    cos nu)`` is stationary where ``sin(psi + nu) = -e sin psi`` (its derivative's numerator is
+    ``-sin(psi + nu) - e sin psi``), so ``max_nu |h|`` is the larger |h| at ``psi + nu = -asin(e sin psi)``
+    and ``pi + asin(e sin psi)``: an upper estimate of max_t |p| over any window (exact once the window
+    holds the maximising nu, e.g. an orbit). Every direction gives a true bound ``lam^T droe / max|p|``;
+    the best of :data:`CROSS_TRACK_DIRECTIONS`, refined by a parabola, is returned as ``"di-best"`` beside
+    the ``"di"`` direction of the module table. ``c`` a validated chief, ``droe`` (6,). Units: m/s."""
+    a, e, w = float(c[0]), float(c[1]), float(c[4])
+    eta = float(np.sqrt(1.0 - e * e))
+    na = float(np.sqrt(MU_EARTH / a**3)) * a
+    b4, b5 = float(droe[4]), float(droe[5])
+    if b4 == 0.0 and b5 == 0.0:
+        return None
+
+    def bounds(phi):
+        psi = w - phi
+        x = np.arcsin(e * np.sin(psi))
+        h = np.maximum(
+            np.abs(np.cos(-x)) / (1.0 + e * np.cos(-x - psi)),
+            np.abs(np.cos(np.pi + x)) / (1.0 + e * np.cos(np.pi + x - psi)),
+        )
+        return (np.cos(phi) * b4 + np.sin(phi) * b5) / (eta * h / na), eta * h / na
+
+    phi_di = float(np.arctan2(b5, b4))
+    step = 2.0 * np.pi / CROSS_TRACK_DIRECTIONS
+    grid = phi_di + step * np.arange(-CROSS_TRACK_DIRECTIONS // 2, CROSS_TRACK_DIRECTIONS // 2)
+    val, _ = bounds(grid)
+    j = int(np.argmax(val))
+    fl, f0, fh = val[j - 1], val[j], val[(j + 1) % val.size]
+    den = fl - 2.0 * f0 + fh
+    phis = [phi_di, grid[j]] + ([grid[j] + 0.5 * step * (fl - fh) / den] if den < 0.0 else [])
+    vals, mxs = bounds(np.array(phis))
+    k = int(np.argmax(vals))
+    lam = np.zeros(6)
+    lam[4], lam[5] = np.cos(phis[k]), np.sin(phis[k])
+    return TrueBound(
+        float(vals[k]),
+        "di" if k == 0 else "di-best",
+        lam / mxs[k],
+        {"di": float(vals[0]), "di-best": float(vals[k])},
+    )
 
 
 def true_lower_bound(
