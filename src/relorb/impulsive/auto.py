@@ -11,7 +11,8 @@
 The "same problem" is the reconfiguration's control layer (``layers.layer_of(model, naive)``), its
 Eq. 15 target and its ``control`` rows; the optimum's burns may point anywhere (RTN). ``auto``'s
 bound is the cheap weak-duality bound of :mod:`relorb.impulsive.certify` (which reproduces Eq. 22
-where that is a bound, and is a bound for every e); when the closed form is not certified by it,
+where that is a bound, and is a bound for every e), tried first with the maxima of |p| in closed form
+(``certify.analytic_lower_bound``: no scan of B(t)); when the closed form is not certified by it,
 the optimum is computed (warm-started from the closed form's epochs and the maxima of the bound's
 primer, on the bound's own scan of B(t)) and certified by its own dual bound ([CD18] App. A). That dual
 bound is a true lower bound too: when the closed form is within ``max_gap`` of it, ``auto`` returns the

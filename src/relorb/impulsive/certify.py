@@ -22,7 +22,10 @@ candidate multipliers are tried instead, each giving a true bound whatever its q
 The maximum of ``|p(t)|`` is taken over the continuous window: an UPPER estimate of it by branch and
 bound on a grid uniform in the burn anomaly (:data:`BOUND_PER_ORBIT` points per orbit,
 ``optimal.primer.PrimerGrid.certified_max``, the same as the convex optimum's certificate; all
-candidates share the grid's matrices), so the bound is as certified as the optimum's own. Unlike Eq. 21 / 22 as printed,
+candidates share the grid's matrices), so the bound is as certified as the optimum's own. Where the
+maximum has a closed form (the near-circular layers' ``da``, ``dlambda``, ``de``, ``di`` and every
+cross-track multiplier of the Keplerian eccentric layer), :func:`analytic_lower_bound` gives the bound
+without the grid. Unlike Eq. 21 / 22 as printed,
 these bounds hold for every e and for plans with radial, tangential and cross-track components,
 because the maximum is computed through the model, not read from Table 1.
 
