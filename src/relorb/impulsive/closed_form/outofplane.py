@@ -82,22 +82,37 @@ def solve_eq26(di_target, u_start, u_f, b, tol=1e-14, max_iter=50):
     test is not defeated by the rounding of a large unwrapped u). Returns the converged u_N (rad,
     same branch) and the number of iterations; ConvergenceError if the step stays above ``tol``
     after ``max_iter`` iterations. With ``d(dix) = 0`` the solution is ``cos u_N = 0`` exactly.
+    ``u_start`` may be an array (every opportunity of a window at once, each iterated until its own step
+    is below ``tol``: the same operations as one at a time); the results are then arrays too.
     """
     dix, diy = float(di_target[0]), float(di_target[1])
-    j = float(round(u_start / np.pi))  # (Python's round: half to even, as np.round)
-    v = float(u_start - j * np.pi)
+    scalar = np.ndim(u_start) == 0
+    u0 = np.atleast_1d(np.asarray(u_start, dtype=float))
+    j = np.round(u0 / np.pi)  # (half to even, as Python's round)
+    v = u0 - j * np.pi
+    its = np.zeros(u0.shape, dtype=int)
+
+    def out(u):
+        return (float(u[0]), int(its[0])) if scalar else (u, its)
+
     if dix == 0.0:
-        return j * np.pi + np.copysign(0.5 * np.pi, v if v != 0 else 1.0), 0
+        return out(j * np.pi + np.copysign(0.5 * np.pi, np.where(v != 0, v, 1.0)))
+    live = np.ones(u0.shape, dtype=bool)
+    step = np.full(u0.shape, np.inf)
     for it in range(1, max_iter + 1):
-        base = np.arctan2(diy - b * (u_f - j * np.pi - v) * dix, dix)  # tan(base) = diy/dix - b (u_f - u)
-        new = base + np.pi * round((v - base) / np.pi)  # stay on the branch
-        step = abs(new - v)
-        v = float(new)
-        if step < tol:
-            return j * np.pi + v, it
+        jl, vl = j[live], v[live]
+        base = np.arctan2(diy - b * (u_f - jl * np.pi - vl) * dix, dix)  # tan(base) = diy/dix - b (u_f - u)
+        new = base + np.pi * np.round((vl - base) / np.pi)  # stay on the branch
+        step[live] = np.abs(new - vl)
+        v[live] = new
+        its[live] = it
+        live &= ~(step < tol)
+        if not live.any():
+            return out(j * np.pi + v)
     raise ConvergenceError(
-        f"Eq. 26 fixed point did not converge in {max_iter} iterations (last step {step:.2e} rad)",
-        result=j * np.pi + v,
+        f"Eq. 26 fixed point did not converge in {max_iter} iterations (last step "
+        f"{float(np.max(step)):.2e} rad)",
+        result=out(j * np.pi + v)[0],
     )
 
 
@@ -131,9 +146,7 @@ def opportunities_kernel(chief, di_target, window_s, layer):
     u = ideal + j * np.pi
     its = np.zeros(u.size, int)
     if layer == "j2-near-circular":
-        b = _eq26_b(chief, udot)
-        for m in range(u.size):
-            u[m], its[m] = solve_eq26(di_target, u[m], uf, b)
+        u, its = solve_eq26(di_target, u, uf, _eq26_b(chief, udot))
     t = (u - u0) / udot
     keep = (t >= -1e-9) & (t <= window_s * (1 + 1e-12))
     return np.clip(t[keep], 0.0, window_s), u[keep], its[keep]
