@@ -61,6 +61,20 @@ def _with(plan, *, lower_bound, info, reconf, strict):
     )
 
 
+def _closed_form_answer(cf, bound, gap, source, reason, *, max_gap, reconf, strict):
+    """``cf`` returned as the answer: its :class:`AutoInfo` (``max_gap`` fraction, None for --scheme
+    closed-form) and the true lower bound ``bound`` (m/s) that ``gap`` (%) is measured against."""
+    info = AutoInfo(
+        scheme_used="closed-form",
+        gap_pct=gap,
+        max_gap_pct=None if max_gap is None else 100.0 * max_gap,
+        bound_source=source,
+        closed_form_dv_mps=cf.total_dv_mps,
+        reason=reason,
+    )
+    return _with(cf, lower_bound=bound, info=info, reconf=reconf, strict=strict)
+
+
 def _gap_pct(total, bound):
     """100 (total - bound) / bound. The bound's max of |p| is an upper estimate within ``CERT_RTOL``
     (1e-11 relative, ``optimal.primer``) of a sampled value, so the bound sits up to that far below the
@@ -193,16 +207,17 @@ def plan_reconfiguration(
         quick = analytic_lower_bound(reconf.chief, reconf.droe, reconf.window_s, layer, rows)
         gap = None if quick is None else _gap_pct(cf.total_dv_mps, quick.bound_mps)
         if gap is not None and gap <= 100.0 * mg:
-            info = AutoInfo(
-                scheme_used="closed-form",
-                gap_pct=gap,
-                max_gap_pct=100.0 * mg,
-                bound_source=f"weak duality, multiplier {quick.which!r}, max|p| in closed form "
+            return _closed_form_answer(
+                cf,
+                quick.bound_mps,
+                gap,
+                f"weak duality, multiplier {quick.which!r}, max|p| in closed form "
                 "(impulsive.certify.analytic_lower_bound)",
-                closed_form_dv_mps=cf.total_dv_mps,
-                reason=f"the closed form is within {gap:.3g} % of a true lower bound (<= {100 * mg:g} %)",
+                f"the closed form is within {gap:.3g} % of a true lower bound (<= {100 * mg:g} %)",
+                max_gap=mg,
+                reconf=reconf,
+                strict=strict,
             )
-            return _with(cf, lower_bound=quick.bound_mps, info=info, reconf=reconf, strict=strict)
     pgrid = None
     if cf is not None:
         # the primer scan's matrices B(t), shared by the bound and (if needed) the optimum's certificate
@@ -220,15 +235,16 @@ def plan_reconfiguration(
                 if scheme == "closed-form"
                 else f"the closed form is within {gap:.3g} % of a true lower bound (<= {100 * mg:g} %)"
             )
-            info = AutoInfo(
-                scheme_used="closed-form",
-                gap_pct=gap,
-                max_gap_pct=100.0 * mg if scheme == "auto" else None,
-                bound_source=f"weak duality, multiplier {tb.which!r} (impulsive.certify)",
-                closed_form_dv_mps=cf.total_dv_mps,
-                reason=reason,
+            return _closed_form_answer(
+                cf,
+                tb.bound_mps,
+                gap,
+                f"weak duality, multiplier {tb.which!r} (impulsive.certify)",
+                reason,
+                max_gap=mg if scheme == "auto" else None,
+                reconf=reconf,
+                strict=strict,
             )
-            return _with(cf, lower_bound=tb.bound_mps, info=info, reconf=reconf, strict=strict)
     try:
         warm = None
         if cf is not None and tb.which != "none":
@@ -248,16 +264,17 @@ def plan_reconfiguration(
                 reconf.chief, reconf.droe, reconf.window_s, layer, rows, plan=cf, primer_grid=pgrid
             )
             gap = _gap_pct(cf.total_dv_mps, tb.bound_mps)
-        info = AutoInfo(
-            scheme_used="closed-form",
-            gap_pct=gap,
-            max_gap_pct=100.0 * mg,
-            bound_source=f"weak duality, multiplier {tb.which!r} (impulsive.certify)",
-            closed_form_dv_mps=cf.total_dv_mps,
-            reason=f"the optimum was not certified ({exc}); the closed form is returned, {gap:.3g} % above "
+        return _closed_form_answer(
+            cf,
+            tb.bound_mps,
+            gap,
+            f"weak duality, multiplier {tb.which!r} (impulsive.certify)",
+            f"the optimum was not certified ({exc}); the closed form is returned, {gap:.3g} % above "
             "the true lower bound",
+            max_gap=mg,
+            reconf=reconf,
+            strict=strict,
         )
-        return _with(cf, lower_bound=tb.bound_mps, info=info, reconf=reconf, strict=strict)
     plan = opt.plan
     gap = _gap_pct(opt.cost_mps, opt.dual_bound_mps)
     cf_gap = None if cf is None else _gap_pct(cf.total_dv_mps, opt.dual_bound_mps)
@@ -265,22 +282,21 @@ def plan_reconfiguration(
         # the cheap bound could not certify the closed form, the optimum's dual bound (the dual bound of
         # the convex problem, issue 13 item 1) does: the closed form is returned, the optimum named beside it
         saving = cf.total_dv_mps - opt.cost_mps
-        info = AutoInfo(
-            scheme_used="closed-form",
-            gap_pct=cf_gap,
-            max_gap_pct=100.0 * mg,
-            bound_source="the optimum's dual bound (weak duality, [CD18] App. A)",
-            closed_form_dv_mps=cf.total_dv_mps,
-            reason=f"the closed form is within {cf_gap:.3g} % of the optimum's dual bound "
-            f"(<= {100 * mg:g} %); its own cheap bound ({tb.which!r}) did not certify it, so the optimum "
-            "was computed to do so",
-        )
         note = (
             f"the certified optimum costs {opt.cost_mps:.6g} m/s ({len(plan.maneuvers)} burns), "
             f"{100 * saving / cf.total_dv_mps:.2g} % less than this closed form: --scheme optimal returns it"
         )
-        cf = replace(cf, notes=tuple(cf.notes) + (note,))
-        return _with(cf, lower_bound=opt.dual_bound_mps, info=info, reconf=reconf, strict=strict)
+        return _closed_form_answer(
+            replace(cf, notes=tuple(cf.notes) + (note,)),
+            opt.dual_bound_mps,
+            cf_gap,
+            "the optimum's dual bound (weak duality, [CD18] App. A)",
+            f"the closed form is within {cf_gap:.3g} % of the optimum's dual bound (<= {100 * mg:g} %); its "
+            f"own cheap bound ({tb.which!r}) did not certify it, so the optimum was computed to do so",
+            max_gap=mg,
+            reconf=reconf,
+            strict=strict,
+        )
     if scheme == "optimal":
         reason = "the certified optimum (--scheme optimal)"
     elif cf is None:
